@@ -1,0 +1,5 @@
+"""``python -m stiffrl`` is the ``stiffrl`` command."""
+
+from stiffrl.cli import app
+
+app()

@@ -1,0 +1,728 @@
+"""The task schema: every number a run depends on comes from a validated task file.
+
+A task file is YAML. :func:`load_task` is the only function in stiffrl that reads YAML task files
+(:func:`load_design_spec` reads stiffness-design specs through the same reader). Every model is
+``frozen`` and ``extra="forbid"``: an unknown key is an error naming its path, never silently
+ignored.
+
+Units follow the field names (``_mm``, ``_um``, ``_ms``, ``_deg``); where a name carries no unit the
+value is SI. Conversion helpers on the models return SI.
+
+Variants: a task file may say ``extends: other.yaml`` (a path relative to the file). The base is
+loaded first and this file's mappings are merged into it key by key; lists and scalars replace; a
+stiffness matrix entry (``stiffness.matrices.<name>``) is replaced whole.
+"""
+
+from __future__ import annotations
+
+import math
+from pathlib import Path
+from typing import Annotated, Any, Literal
+
+import numpy as np
+import yaml
+from pydantic import (
+    BaseModel,
+    ConfigDict,
+    Field,
+    ValidationError,
+    field_validator,
+    model_validator,
+)
+
+from stiffrl.control import stiffness as stf
+
+AXES = ("x", "y", "z", "rx", "ry", "rz")
+"""Names of the six task-space axes, the row/column order of every 6×6 matrix."""
+
+# Tolerance for "a whole multiple" of the controller period (relative).
+_PERIOD_TOL = 1e-9
+
+
+class TaskError(ValueError):
+    """A task or spec file that cannot be used; ``str()`` is the one line shown to the user."""
+
+
+class _Model(BaseModel):
+    model_config = ConfigDict(extra="forbid", frozen=True, populate_by_name=True)
+
+
+PositiveFloat = Annotated[float, Field(gt=0, allow_inf_nan=False)]
+NonNegFloat = Annotated[float, Field(ge=0, allow_inf_nan=False)]
+FiniteFloat = Annotated[float, Field(allow_inf_nan=False)]
+Vec3 = tuple[FiniteFloat, FiniteFloat, FiniteFloat]
+Vec2 = tuple[FiniteFloat, FiniteFloat]
+
+
+def _six(value: Any, what: str) -> tuple[float, ...]:
+    """Accept a scalar (same on all six axes) or a list of six."""
+    if isinstance(value, int | float) and not isinstance(value, bool):
+        return (float(value),) * 6
+    if isinstance(value, list | tuple) and len(value) == 6:
+        return tuple(value)
+    raise ValueError(f"{what} must be a number or a list of 6 numbers")
+
+
+# --------------------------------------------------------------------------------------------------
+# geometry
+# --------------------------------------------------------------------------------------------------
+class PegInHoleGeometry(_Model):
+    """A cylindrical peg and a cylindrical hole (a regular N-gon of flat walls in the simulator)."""
+
+    kind: Literal["peg_in_hole"] = "peg_in_hole"
+    peg_diameter_mm: PositiveFloat
+    hole_diameter_mm: PositiveFloat | None = None
+    clearance_um: FiniteFloat | None = Field(
+        None, description="hole minus peg diameter; negative means interference"
+    )
+    peg_length_mm: PositiveFloat = 40.0
+    peg_mass_kg: PositiveFloat = 0.1
+    peg_tip_chamfer_mm: NonNegFloat = 0.0
+    hole_edge_chamfer_mm: NonNegFloat = 0.0
+    hole_depth_mm: PositiveFloat = 20.0
+    hole_wall_mm: PositiveFloat = 12.0
+    hole_sides: int = Field(16, ge=8, le=256)
+    hole_position_m: Vec3 = (0.35, 0.0, 0.10)
+    friction: NonNegFloat = 0.3
+
+    @model_validator(mode="after")
+    def _diameters(self) -> PegInHoleGeometry:
+        if self.hole_diameter_mm is None and self.clearance_um is None:
+            raise ValueError("give hole_diameter_mm or clearance_um")
+        if self.hole_diameter_mm is not None and self.clearance_um is not None:
+            implied = (self.hole_diameter_mm - self.peg_diameter_mm) * 1e3
+            if abs(implied - self.clearance_um) > 1e-6:
+                raise ValueError(
+                    f"clearance_um {self.clearance_um} disagrees with the diameters "
+                    f"(hole − peg = {implied:.6g} µm); give one of them"
+                )
+        if self.peg_tip_chamfer_mm >= self.peg_diameter_mm / 2:
+            raise ValueError("peg_tip_chamfer_mm must be smaller than the peg radius")
+        if self.hole_diam_m <= 0:
+            raise ValueError("the hole diameter implied by clearance_um is not positive")
+        return self
+
+    @property
+    def hole_diam_m(self) -> float:
+        """Hole diameter in metres."""
+        if self.hole_diameter_mm is not None:
+            return self.hole_diameter_mm * 1e-3
+        return self.peg_diameter_mm * 1e-3 + (self.clearance_um or 0.0) * 1e-6
+
+    @property
+    def clearance_m(self) -> float:
+        """Diametral clearance hole − peg in metres (negative: interference)."""
+        return self.hole_diam_m - self.peg_diameter_mm * 1e-3
+
+
+class GearGeometry(_Model):
+    """A grasped spur gear with a bore going onto a fixed shaft, meshing with fixed gears."""
+
+    kind: Literal["gear"] = "gear"
+    module_mm: PositiveFloat = 2.0
+    teeth: int = Field(20, ge=6)
+    face_width_mm: PositiveFloat = 10.0
+    backlash_mm: NonNegFloat = 0.1
+    tooth_end_chamfer_mm: NonNegFloat = 0.2
+    gear_mass_kg: PositiveFloat = 0.1
+    bore_diameter_mm: PositiveFloat = 10.07
+    bore_segments: int = Field(16, ge=8, le=64)
+    shaft_diameter_mm: PositiveFloat = 10.05
+    shaft_tip_chamfer_mm: NonNegFloat = 0.5
+    shaft_height_above_gears_mm: FiniteFloat = 3.0
+    shaft_position_m: Vec3 = (0.35, 0.0, 0.10)
+    fixed_gear_teeth: int = Field(20, ge=6)
+    fixed_gear_offsets_mm: list[Vec2] = [(-40.0, 0.0), (40.0, 0.0)]
+    fixed_gear_phase_range_deg: NonNegFloat = 9.0
+    friction: NonNegFloat = 0.3
+
+    @model_validator(mode="after")
+    def _fit(self) -> GearGeometry:
+        if self.shaft_diameter_mm >= self.bore_diameter_mm + 0.1:
+            raise ValueError("shaft_diameter_mm is far larger than bore_diameter_mm")
+        root = self.module_mm * (self.teeth - 2.5) / 2
+        if self.bore_diameter_mm / 2 >= root:
+            raise ValueError("the bore is larger than the gear's root circle")
+        return self
+
+    @property
+    def clearance_m(self) -> float:
+        """Diametral clearance bore − shaft in metres."""
+        return (self.bore_diameter_mm - self.shaft_diameter_mm) * 1e-3
+
+
+Geometry = Annotated[PegInHoleGeometry | GearGeometry, Field(discriminator="kind")]
+
+
+# --------------------------------------------------------------------------------------------------
+# physics, robot, grasp, sensor
+# --------------------------------------------------------------------------------------------------
+class PhysicsConfig(_Model):
+    """Bullet settings. Lengths here are in SI; the simulator converts them to its own unit."""
+
+    length_unit: Literal["m", "mm"] = "mm"
+    solver_iterations: int = Field(200, ge=1, le=10000)
+    contact_erp: FiniteFloat = Field(0.9, gt=0, le=1)
+    contact_slop_m: NonNegFloat = 1e-8
+    contact_breaking_threshold_m: PositiveFloat = 1e-4
+    collision_margin_m: NonNegFloat | None = None
+    substeps: int = Field(1, ge=1, le=100)
+    contact_stiffness: PositiveFloat | None = None
+    contact_damping: PositiveFloat | None = None
+
+
+class RobotConfig(_Model):
+    """The arm. Only the xArm6 of pybullet_data is available today."""
+
+    model: Literal["xarm6"] = "xarm6"
+    base_position_m: Vec3 = (0.0, 0.0, 0.0)
+    torque_limit_Nm: tuple[PositiveFloat, ...] = (50.0, 50.0, 32.0, 32.0, 32.0, 20.0)
+    tool_offset_mm: PositiveFloat = 40.0
+
+    @field_validator("torque_limit_Nm", mode="before")
+    @classmethod
+    def _six_limits(cls, v: Any) -> Any:
+        return _six(v, "torque_limit_Nm")
+
+
+class GraspConfig(_Model):
+    """How the gripper holds the part: a compliant 6-DOF spring-damper, or a rigid weld."""
+
+    kind: Literal["compliant", "rigid"] = "compliant"
+    translational_stiffness_N_per_m: PositiveFloat = 2.0e4
+    translational_damping_ratio: NonNegFloat = 1.0
+    tilt_stiffness_Nm_per_rad: PositiveFloat = 5.0
+    tilt_damping_ratio: NonNegFloat = 0.7
+    torsion_stiffness_Nm_per_rad: PositiveFloat = 0.45
+    torsion_damping_ratio: NonNegFloat = 0.7
+
+
+class SensorConfig(_Model):
+    """The wrist force/torque sensor between flange and gripper."""
+
+    tare_s: PositiveFloat = 0.1
+    force_noise_N: NonNegFloat = 0.0
+    torque_noise_Nm: NonNegFloat = 0.0
+    force_bias_N: Vec3 = (0.0, 0.0, 0.0)
+    torque_bias_Nm: Vec3 = (0.0, 0.0, 0.0)
+    lowpass_hz: PositiveFloat | None = None
+
+
+# --------------------------------------------------------------------------------------------------
+# control
+# --------------------------------------------------------------------------------------------------
+class ControllerConfig(_Model):
+    """Joint PD (acceleration reference) with a disturbance observer, at the controller period."""
+
+    period_ms: PositiveFloat = 1.0
+    kp: tuple[PositiveFloat, ...] = (500.0,) * 6
+    kd: tuple[NonNegFloat, ...] = (50.0,) * 6
+    nominal_inertia: Literal["mass_matrix_diagonal"] | tuple[PositiveFloat, ...] = "mass_matrix_diagonal"
+    deriv_filter_hz: PositiveFloat = 12.0
+    dob_cutoff_rad_s: PositiveFloat = 200.0
+    dob_enabled: bool = True
+    velocity_source: Literal["sim", "pseudo"] = "sim"
+
+    @field_validator("kp", "kd", mode="before")
+    @classmethod
+    def _six_gains(cls, v: Any) -> Any:
+        return _six(v, "gain")
+
+    @field_validator("nominal_inertia", mode="before")
+    @classmethod
+    def _six_inertia(cls, v: Any) -> Any:
+        if isinstance(v, str):
+            return v
+        return _six(v, "nominal_inertia")
+
+
+class AdmittanceConfig(_Model):
+    """The admittance model M ẍ + D ẋ + K x = F, computed every ``period_ms`` (zero-order hold)."""
+
+    period_ms: PositiveFloat = 1.0
+    discretisation: Literal["exact", "euler"] = "exact"
+    mass: tuple[PositiveFloat, ...] = (1.0, 1.0, 1.0, 0.01, 0.01, 0.01)
+    damping_ratio: PositiveFloat | None = 2.5
+    damping: list[list[FiniteFloat]] | None = None
+    reanchor_on_switch: bool = False
+
+    @field_validator("mass", mode="before")
+    @classmethod
+    def _six_mass(cls, v: Any) -> Any:
+        return _six(v, "mass")
+
+    @model_validator(mode="after")
+    def _damping(self) -> AdmittanceConfig:
+        if (self.damping_ratio is None) == (self.damping is None):
+            raise ValueError("give exactly one of damping_ratio and damping")
+        if self.damping is not None:
+            _square(self.damping, 6, "damping")
+        return self
+
+    @property
+    def mass_matrix(self) -> np.ndarray:
+        """M (6×6): kg on the translational axes, kg·m² on the rotational ones."""
+        return np.diag(np.asarray(self.mass, dtype=float))
+
+
+class TimeVaryingTerm(_Model):
+    """K[row, col] += amplitude · sin(omega t + phase)."""
+
+    row: Literal["x", "y", "z", "rx", "ry", "rz"]
+    col: Literal["x", "y", "z", "rx", "ry", "rz"]
+    amplitude: FiniteFloat
+    omega_rad_s: FiniteFloat
+    phase_rad: FiniteFloat = 0.0
+
+
+class Rotation(_Model):
+    """A rotation about one world axis."""
+
+    axis: Literal["x", "y", "z"]
+    angle_deg: FiniteFloat
+
+    def matrix(self) -> np.ndarray:
+        """The 3×3 rotation matrix."""
+        fn = {"x": stf.rot_x, "y": stf.rot_y, "z": stf.rot_z}[self.axis]
+        return fn(math.radians(self.angle_deg))
+
+
+class DeriveSpec(_Model):
+    """A matrix derived from another one of the set by a rotation: K = T K_from Tᵀ."""
+
+    from_: str = Field(alias="from")
+    rotate: Rotation
+
+
+def _square(m: Any, n: int, what: str) -> np.ndarray:
+    if (
+        not isinstance(m, list | tuple)
+        or len(m) != n
+        or any(not isinstance(r, list | tuple) or len(r) != n for r in m)
+    ):
+        raise ValueError(f"{what} must be {n}×{n} (a list of {n} rows of {n} numbers)")
+    return np.asarray(m, dtype=float)
+
+
+def _block(m: Any, what: str) -> np.ndarray:
+    """A 3×3 block written in full or as its diagonal."""
+    if isinstance(m, list | tuple) and len(m) == 3 and all(isinstance(v, int | float) for v in m):
+        return np.diag(np.asarray(m, dtype=float))
+    return _square(m, 3, what)
+
+
+class MatrixSpec(_Model):
+    """One stiffness matrix (N/m, N/rad, Nm/m, Nm/rad), written one of three ways.
+
+    ``full``: the 6×6 matrix; ``translational`` (+ optional ``rotational``, default the set's
+    ``rotational_default``): 3×3 blocks or their diagonals, off-diagonal blocks zero; ``derive``:
+    a rotated copy of another matrix of the set. ``time_varying`` adds sinusoidal entries.
+    """
+
+    full: list[list[FiniteFloat]] | None = None
+    translational: list[Any] | None = None
+    rotational: list[Any] | None = None
+    derive: DeriveSpec | None = None
+    time_varying: list[TimeVaryingTerm] = []
+    note: str | None = None
+
+    @model_validator(mode="after")
+    def _one_form(self) -> MatrixSpec:
+        forms = [self.full is not None, self.translational is not None, self.derive is not None]
+        if sum(forms) != 1:
+            raise ValueError("give exactly one of full, translational, derive")
+        if self.full is not None:
+            _square(self.full, 6, "full")
+            if self.rotational is not None:
+                raise ValueError("rotational is only used with translational")
+        if self.translational is not None:
+            _block(self.translational, "translational")
+        if self.rotational is not None:
+            _block(self.rotational, "rotational")
+        return self
+
+
+class StiffnessSet(_Model):
+    """The agent's action set: named stiffness matrices, in action-index order."""
+
+    rotational_default: list[Any] = [50.0, 50.0, 50.0]
+    matrices: dict[str, MatrixSpec]
+    actions: list[str] | None = Field(
+        None, description="action index → matrix name; default: every matrix in file order"
+    )
+
+    @model_validator(mode="after")
+    def _resolve_all(self) -> StiffnessSet:
+        _block(self.rotational_default, "rotational_default")
+        if not self.matrices:
+            raise ValueError("at least one matrix is needed")
+        for name in self.action_names:
+            if name not in self.matrices:
+                raise ValueError(f"actions names {name!r}, which is not in matrices")
+        if len(set(self.action_names)) != len(self.action_names):
+            raise ValueError("actions lists a matrix twice")
+        self.resolve()  # raises on a singular matrix or a derivation cycle
+        return self
+
+    @property
+    def action_names(self) -> list[str]:
+        """Matrix name of each action index."""
+        return list(self.actions) if self.actions is not None else list(self.matrices)
+
+    def resolve(self) -> dict[str, stf.TimeVaryingStiffness]:
+        """Every matrix as a (possibly time-varying) 6×6 stiffness, SI.
+
+        Raises:
+            ValueError: a singular matrix, a derivation from an unknown matrix, or a cycle.
+        """
+        out: dict[str, stf.TimeVaryingStiffness] = {}
+
+        def get(name: str, chain: tuple[str, ...]) -> stf.TimeVaryingStiffness:
+            if name in out:
+                return out[name]
+            if name in chain:
+                raise ValueError(f"matrices: derivation cycle {' → '.join((*chain, name))}")
+            if name not in self.matrices:
+                raise ValueError(f"matrices.{chain[-1]}.derive.from: no matrix named {name!r}")
+            spec = self.matrices[name]
+            if spec.full is not None:
+                k0 = np.asarray(spec.full, dtype=float)
+            elif spec.translational is not None:
+                rot = spec.rotational if spec.rotational is not None else self.rotational_default
+                k0 = stf.stiffness_from_blocks(_block(spec.translational, "t"), _block(rot, "r"))
+            else:
+                assert spec.derive is not None
+                base = get(spec.derive.from_, (*chain, name))
+                k0 = stf.rotate_stiffness(base.base, spec.derive.rotate.matrix())
+            if not np.all(np.isfinite(k0)) or np.linalg.cond(k0) > 1e12:
+                raise ValueError(f"matrices.{name}: the matrix is singular")
+            terms = tuple(
+                (AXES.index(t.row), AXES.index(t.col), t.amplitude, t.omega_rad_s, t.phase_rad)
+                for t in spec.time_varying
+            )
+            out[name] = stf.TimeVaryingStiffness(base=k0, terms=terms)
+            return out[name]
+
+        for n in self.matrices:
+            get(n, ())
+        return {n: out[n] for n in self.matrices}  # file order, not derivation order
+
+    def action_set(self) -> list[tuple[str, stf.TimeVaryingStiffness]]:
+        """(name, stiffness) per action index."""
+        res = self.resolve()
+        return [(n, res[n]) for n in self.action_names]
+
+
+class TrajectoryConfig(_Model):
+    """The reference: straight down from the start at constant speed."""
+
+    start_height_mm: PositiveFloat = 1.5
+    descent_speed_mm_s: PositiveFloat = 5.0
+    travel_below_surface_mm: PositiveFloat = 12.0
+    settle_s: NonNegFloat = 0.3
+
+
+class OffsetDistribution(_Model):
+    """Initial position error of the start relative to the nominal hole."""
+
+    kind: Literal["fixed", "uniform"] = "fixed"
+    center_mm: Vec2 = (-3.0, 3.0)
+    half_width_mm: Vec2 = (0.0, 0.0)
+
+
+class InitialConfig(_Model):
+    """Initial conditions drawn per episode."""
+
+    offset: OffsetDistribution = OffsetDistribution()
+    hole_jitter_mm: NonNegFloat = 0.5
+    tilt_deg: FiniteFloat = 0.0
+
+
+class StateConfig(_Model):
+    """The agent's 8-number state and its normalisation (paper eq. for the experiment)."""
+
+    xy_scale_m: PositiveFloat = 0.005
+    goal_depth_mm: PositiveFloat = 10.0
+    force_scale_N: Vec3 = (20.0, 20.0, 40.0)
+    torque_scale_Nm: Vec2 = (1.0, 1.0)
+
+    @field_validator("force_scale_N", "torque_scale_Nm")
+    @classmethod
+    def _positive(cls, v: tuple[float, ...]) -> tuple[float, ...]:
+        if any(x <= 0 for x in v):
+            raise ValueError("scales must be positive")
+        return v
+
+
+class RewardConfig(_Model):
+    """r = 1 − t/K on success, ``failure`` on failure, ``step_cost`` (≤ 0) otherwise."""
+
+    horizon_K: int = Field(500, ge=1)
+    failure: FiniteFloat = -1.0
+    step_cost: FiniteFloat = Field(0.0, le=0.0)
+
+
+class TerminationConfig(_Model):
+    """Episode end: success, damage limits, lateral excursion, or the step limit."""
+
+    max_steps: int = Field(500, ge=1)
+    success_depth_mm: PositiveFloat = 10.0
+    success_lateral_mm: PositiveFloat = 1.0
+    force_limit_N: PositiveFloat = 50.0
+    torque_limit_Nm: PositiveFloat = 2.0
+    limit_filter_ms: PositiveFloat = 10.0
+    lateral_limit_mm: PositiveFloat = 8.0
+    contact_threshold_N: PositiveFloat = 0.5
+    search_depth_mm: PositiveFloat = 0.5
+
+
+class AgentConfig(_Model):
+    """The decision period of the agent."""
+
+    period_ms: PositiveFloat = 20.0
+
+
+class DQNConfig(_Model):
+    """DQN hyperparameters (DESIGN §5)."""
+
+    hidden: list[Annotated[int, Field(ge=1)]] = [64, 64]
+    learning_rate: PositiveFloat = 1e-3
+    gamma: FiniteFloat = Field(0.99, gt=0, le=1)
+    buffer_size: int = Field(50_000, ge=1)
+    batch_size: int = Field(64, ge=1)
+    target_sync_steps: int = Field(500, ge=1)
+    epsilon_start: FiniteFloat = Field(1.0, ge=0, le=1)
+    epsilon_decay: FiniteFloat = Field(0.98, gt=0, le=1)
+    epsilon_min: FiniteFloat = Field(0.02, ge=0, le=1)
+    learning_starts: int = Field(500, ge=0)
+    train_every_steps: int = Field(1, ge=1)
+    grad_clip: PositiveFloat | None = 10.0
+    eval_every_episodes: int = Field(50, ge=1)
+    eval_episodes: int = Field(10, ge=1)
+
+
+class Task(_Model):
+    """A whole task: geometry, scene, control, action set, episode and learning settings."""
+
+    name: str = Field(min_length=1)
+    description: str = ""
+    seed: int = 0
+    geometry: Geometry
+    physics: PhysicsConfig = PhysicsConfig()
+    robot: RobotConfig = RobotConfig()
+    grasp: GraspConfig = GraspConfig()
+    sensor: SensorConfig = SensorConfig()
+    controller: ControllerConfig = ControllerConfig()
+    admittance: AdmittanceConfig = AdmittanceConfig()
+    stiffness: StiffnessSet
+    trajectory: TrajectoryConfig = TrajectoryConfig()
+    initial: InitialConfig = InitialConfig()
+    state: StateConfig = StateConfig()
+    reward: RewardConfig = RewardConfig()
+    termination: TerminationConfig = TerminationConfig()
+    agent: AgentConfig = AgentConfig()
+    dqn: DQNConfig = DQNConfig()
+
+    @model_validator(mode="after")
+    def _periods(self) -> Task:
+        base = self.controller.period_ms
+        for label, period in (
+            ("admittance.period_ms", self.admittance.period_ms),
+            ("agent.period_ms", self.agent.period_ms),
+        ):
+            ratio = period / base
+            if abs(ratio - round(ratio)) > _PERIOD_TOL * max(1.0, ratio) or round(ratio) < 1:
+                raise ValueError(
+                    f"{label} = {period} is not a whole multiple of controller.period_ms = {base}"
+                )
+        return self
+
+    # ---------------------------------------------------------------- derived quantities (SI)
+    @property
+    def dt(self) -> float:
+        """Controller period in seconds (also the physics step)."""
+        return self.controller.period_ms * 1e-3
+
+    @property
+    def ticks_per_action(self) -> int:
+        """Controller ticks per agent step."""
+        return round(self.agent.period_ms / self.controller.period_ms)
+
+    @property
+    def ticks_per_admittance(self) -> int:
+        """Controller ticks per admittance-model update."""
+        return round(self.admittance.period_ms / self.controller.period_ms)
+
+    @property
+    def n_actions(self) -> int:
+        """Size of the discrete action set."""
+        return len(self.stiffness.action_names)
+
+    def to_yaml(self) -> str:
+        """The resolved task as YAML (what a run folder stores beside its results)."""
+        data = self.model_dump(mode="json", by_alias=True, exclude_none=True)
+        return yaml.safe_dump(data, sort_keys=False, allow_unicode=True)
+
+
+# --------------------------------------------------------------------------------------------------
+# stiffness design specs (stiffrl design-stiffness --spec)
+# --------------------------------------------------------------------------------------------------
+class DesignAxis(_Model):
+    """The desired deformation under the expected wrench on one axis."""
+
+    wrench: FiniteFloat = Field(description="expected force (N) or moment (Nm) on this axis")
+    deformation_mm_mrad: tuple[FiniteFloat, ...] = Field(
+        description="desired deformation: x, y, z in mm and rx, ry, rz in mrad"
+    )
+
+    @field_validator("deformation_mm_mrad")
+    @classmethod
+    def _len6(cls, v: tuple[float, ...]) -> tuple[float, ...]:
+        if len(v) != 6:
+            raise ValueError("deformation_mm_mrad needs 6 numbers (x y z mm, rx ry rz mrad)")
+        return v
+
+    @field_validator("wrench")
+    @classmethod
+    def _nonzero(cls, v: float) -> float:
+        if v == 0:
+            raise ValueError("the expected wrench must not be zero")
+        return v
+
+
+class DesignSpec(_Model):
+    """A stiffness design: the deformation wanted on each of the six axes, then a rotation."""
+
+    name: str = "K"
+    axes: dict[Literal["x", "y", "z", "rx", "ry", "rz"], DesignAxis]
+    rotate: Rotation | None = None
+    note: str | None = None
+
+    @model_validator(mode="after")
+    def _all_axes(self) -> DesignSpec:
+        missing = [a for a in AXES if a not in self.axes]
+        if missing:
+            raise ValueError(f"axes is missing {', '.join(missing)} (all six are needed)")
+        return self
+
+    def arrays(self) -> tuple[np.ndarray, np.ndarray]:
+        """(deformations (6×6, SI, column j for axis j), wrenches (6,))."""
+        scale = np.array([1e-3] * 6)  # mm → m, mrad → rad
+        defo = np.column_stack([np.asarray(self.axes[a].deformation_mm_mrad) * scale for a in AXES])
+        return defo, np.array([self.axes[a].wrench for a in AXES])
+
+
+# --------------------------------------------------------------------------------------------------
+# the reader
+# --------------------------------------------------------------------------------------------------
+def _read_yaml(path: Path) -> dict[str, Any]:
+    try:
+        text = path.read_text(encoding="utf-8")
+    except FileNotFoundError:
+        raise TaskError(f"{path}: no such file") from None
+    except IsADirectoryError:
+        raise TaskError(f"{path}: is a directory, not a task file") from None
+    except (OSError, UnicodeDecodeError) as exc:
+        raise TaskError(f"{path}: cannot be read ({exc.__class__.__name__}: {exc})") from None
+    try:
+        data = yaml.safe_load(text)
+    except yaml.YAMLError as exc:
+        mark = getattr(exc, "problem_mark", None)
+        where = f" at line {mark.line + 1}, column {mark.column + 1}" if mark else ""
+        problem = getattr(exc, "problem", None) or str(exc).splitlines()[0]
+        raise TaskError(f"{path}: not valid YAML{where}: {problem}") from None
+    if data is None:
+        raise TaskError(f"{path}: the file is empty")
+    if not isinstance(data, dict):
+        raise TaskError(f"{path}: the top level must be a mapping of keys, not a {type(data).__name__}")
+    return data
+
+
+def _merge(base: dict[str, Any], over: dict[str, Any], path: tuple[str, ...] = ()) -> dict[str, Any]:
+    out = dict(base)
+    for key, value in over.items():
+        old = out.get(key)
+        # A matrix entry is replaced whole, and so is a mapping whose ``kind`` changes (a gear
+        # geometry does not inherit a peg's diameters).
+        whole = path == ("stiffness", "matrices") or (
+            isinstance(value, dict)
+            and isinstance(old, dict)
+            and value.get("kind", old.get("kind")) != old.get("kind")
+        )
+        if isinstance(value, dict) and isinstance(old, dict) and not whole:
+            out[key] = _merge(out[key], value, (*path, str(key)))
+        else:
+            out[key] = value
+    return out
+
+
+def _resolve_extends(path: Path, seen: tuple[Path, ...] = ()) -> dict[str, Any]:
+    data = _read_yaml(path)
+    parent = data.pop("extends", None)
+    if parent is None:
+        return data
+    if not isinstance(parent, str):
+        raise TaskError(f"{path}: extends: must be a file path")
+    parent_path = (path.parent / parent).resolve()
+    if parent_path in seen:
+        raise TaskError(f"{path}: extends: cycle through {parent_path}")
+    return _merge(_resolve_extends(parent_path, (*seen, path.resolve())), data)
+
+
+def _format_error(path: Path, exc: ValidationError) -> str:
+    # An unknown key is the likeliest typo and explains the "missing" errors that follow it: show it first.
+    errs = sorted(exc.errors(include_url=False), key=lambda e: e["type"] != "extra_forbidden")
+    first = errs[0]
+    loc = ".".join(str(p) for p in first["loc"] if not (isinstance(p, str) and p in _UNION_TAGS))
+    msg = first["msg"]
+    if first["type"] == "extra_forbidden":
+        msg = "unknown key"
+    elif first["type"] == "missing":
+        msg = "required key is missing"
+    msg = msg.removeprefix("Value error, ")
+    more = f" (and {len(errs) - 1} more)" if len(errs) > 1 else ""
+    return f"{path}: {loc or '<top level>'}: {msg}{more}"
+
+
+_UNION_TAGS = {"peg_in_hole", "gear"}
+
+
+def _validate(model: type[BaseModel], path: Path, data: dict[str, Any]) -> Any:
+    try:
+        return model.model_validate(data)
+    except ValidationError as exc:
+        raise TaskError(_format_error(path, exc)) from None
+    except (ValueError, TypeError, ArithmeticError) as exc:  # from numeric checks inside validators
+        raise TaskError(f"{path}: {exc}") from None
+
+
+def load_task(path: str | Path) -> Task:
+    """Read and validate a task file (following ``extends``).
+
+    Raises:
+        TaskError: the file is missing, not YAML, or fails validation; the message names the file,
+            the field's path and the reason, on one line.
+    """
+    path = Path(path)
+    return _validate(Task, path, _resolve_extends(path))
+
+
+def load_design_spec(path: str | Path) -> DesignSpec:
+    """Read and validate a stiffness design spec.
+
+    Raises:
+        TaskError: as :func:`load_task`.
+    """
+    path = Path(path)
+    return _validate(DesignSpec, path, _read_yaml(path))
+
+
+def task_from_yaml_text(text: str, name: str = "<string>") -> Task:
+    """Validate a task given as YAML text (used when a task travels with its results)."""
+    try:
+        data = yaml.safe_load(text)
+    except yaml.YAMLError as exc:
+        raise TaskError(f"{name}: not valid YAML: {exc}") from None
+    if not isinstance(data, dict):
+        raise TaskError(f"{name}: the top level must be a mapping")
+    return _validate(Task, Path(name), data)

@@ -1,0 +1,213 @@
+"""Joint-space PD acceleration reference with a disturbance observer (DESIGN §1).
+
+    q̈_ref = Kp (q_cmd − q) + Kd (q̇_cmd − q̇)
+    τ     = J_n ⊙ q̈_ref + τ̂_dis
+    τ̂_dis = LPF_g(τ + g J_n q̇) − g J_n q̇
+
+With the nominal model J_n q̈ = τ − τ_dis (τ_dis collects gravity, friction, contact torques and
+the inertia error (J − J_n) q̈), τ̂_dis = g/(s+g)·(τ − J_n q̈) is the observer written without an
+acceleration measurement. Feeding τ̂_dis forward makes each joint behave as J_n q̈ = J_n q̈_ref
+below the observer bandwidth g, so the closed loop is s² + Kd s + Kp per joint.
+
+Discretisation at the controller period dt:
+
+* The low-pass is discretised exactly for a held input: w ← w + a (u − w), a = 1 − exp(−g dt).
+* The pseudo-differentiation filter s·g_d/(s + g_d) (g_d = 2π·cutoff) is discretised with its pole
+  matched, e^{−g_d dt}, and unit gain on ramps: y_k = (a_d/dt)(u_k − w_k), w_{k+1} = w_k + dt·y_k,
+  a_d = 1 − exp(−g_d dt), i.e. y = (a_d/dt)(z − 1)/(z − e^{−g_d dt}) u. A constant-velocity command
+  therefore gives exactly its velocity (a plain ZOH version would overestimate it by ≈ g_d dt/2).
+
+The observer sees the torque actually sent (after the optional limit), so saturation does not
+wind it up.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from typing import Literal
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+
+def _vec6(value: ArrayLike, label: str) -> NDArray[np.float64]:
+    arr = np.array(value, dtype=np.float64)
+    if arr.shape != (6,):
+        raise ValueError(f"{label} must have shape (6,), got {arr.shape}")
+    if not np.all(np.isfinite(arr)):
+        raise ValueError(f"{label} must be finite")
+    arr.flags.writeable = False
+    return arr
+
+
+@dataclass(frozen=True, eq=False)
+class PDDOBParams:
+    """Parameters of :class:`JointPDDOB`.
+
+    Attributes:
+        kp: Position gain per joint (6,) [1/s²] (acceleration reference per rad of error).
+        kd: Velocity gain per joint (6,) [1/s].
+        jn: Nominal joint inertia J_n (6,) [kg·m²].
+        dob_cutoff_rad_s: Observer low-pass cutoff g [rad/s].
+        deriv_cutoff_hz: Pseudo-differentiation cutoff [Hz] (for q̇_cmd and, with
+            ``velocity_source="pseudo"``, for q̇).
+        dt: Controller period [s].
+        torque_limit: Symmetric torque limit per joint (6,) [N·m], or None.
+        velocity_source: ``"sim"`` — the caller passes the measured q̇ to :meth:`JointPDDOB.step`;
+            ``"pseudo"`` — q̇ is the pseudo-derivative of the measured q.
+        dob_enabled: False turns the observer off (τ = J_n q̈_ref), e.g. to show what it rejects.
+    """
+
+    kp: NDArray[np.float64]
+    kd: NDArray[np.float64]
+    jn: NDArray[np.float64]
+    dob_cutoff_rad_s: float = 200.0
+    deriv_cutoff_hz: float = 12.0
+    dt: float = 1e-3
+    torque_limit: NDArray[np.float64] | None = None
+    velocity_source: Literal["sim", "pseudo"] = "sim"
+    dob_enabled: bool = True
+
+    def __post_init__(self) -> None:
+        for label in ("kp", "kd", "jn"):
+            object.__setattr__(self, label, _vec6(getattr(self, label), label))
+        if np.any(self.jn <= 0.0):
+            raise ValueError("nominal inertia jn must be positive on every joint")
+        if self.torque_limit is not None:
+            limit = _vec6(self.torque_limit, "torque_limit")
+            if np.any(limit <= 0.0):
+                raise ValueError("torque_limit must be positive on every joint")
+            object.__setattr__(self, "torque_limit", limit)
+        for label in ("dob_cutoff_rad_s", "deriv_cutoff_hz", "dt"):
+            value = getattr(self, label)
+            if not (math.isfinite(value) and value > 0.0):
+                raise ValueError(f"{label} must be positive and finite, got {value!r}")
+        if self.velocity_source not in ("sim", "pseudo"):
+            raise ValueError(f"velocity_source must be 'sim' or 'pseudo', got {self.velocity_source!r}")
+
+
+class _PseudoDerivative:
+    """Matched-pole, unit-ramp-gain discretisation of s·g/(s+g) for a (6,) signal (in place)."""
+
+    def __init__(self, cutoff_hz: float, dt: float) -> None:
+        a = 1.0 - math.exp(-2.0 * math.pi * cutoff_hz * dt)
+        self._gain = a / dt
+        self._dt = dt
+        self._w = np.zeros(6)
+        self.y = np.zeros(6)
+
+    def reset(self, u0: NDArray[np.float64]) -> None:
+        self._w[:] = u0
+        self.y[:] = 0.0
+
+    def step(self, u: NDArray[np.float64]) -> NDArray[np.float64]:
+        np.subtract(u, self._w, out=self.y)
+        self.y *= self._gain
+        # w integrates the estimate so it tracks u; w ← w + dt·y
+        self._w += self._dt * self.y
+        return self.y
+
+
+class JointPDDOB:
+    """PD acceleration reference + disturbance observer for six joints (see module docstring).
+
+    Args:
+        params: :class:`PDDOBParams`.
+
+    Call :meth:`reset` before the first :meth:`step`.
+    """
+
+    def __init__(self, params: PDDOBParams) -> None:
+        self.params = params
+        p = params
+        self._a_dob = 1.0 - math.exp(-p.dob_cutoff_rad_s * p.dt)
+        self._g_jn = p.dob_cutoff_rad_s * p.jn
+        self._cmd_deriv = _PseudoDerivative(p.deriv_cutoff_hz, p.dt)
+        self._q_deriv = _PseudoDerivative(p.deriv_cutoff_hz, p.dt)
+        self._w = np.zeros(6)  # observer low-pass state, LPF(τ + g J_n q̇)
+        self._tau = np.zeros(6)
+        self._tau_dis = np.zeros(6)
+        self._qdd_ref = np.zeros(6)
+        self._tmp = np.zeros(6)
+        self._gjq = np.zeros(6)
+        self._ready = False
+
+    def reset(self, q0: ArrayLike, tau0: ArrayLike) -> None:
+        """Start at rest at q0 holding tau0 (e.g. the gravity torque) without a transient.
+
+        Sets both derivative filters to q0 (zero velocity) and the observer so that τ̂_dis = tau0;
+        with q_cmd = q0 and q̇ = 0 the first torque is then exactly tau0.
+
+        Args:
+            q0: Joint positions (6,) [rad].
+            tau0: Joint torques holding the robot at rest (6,) [N·m].
+        """
+        q0_arr = np.asarray(q0, dtype=np.float64)
+        tau0_arr = np.asarray(tau0, dtype=np.float64)
+        self._cmd_deriv.reset(q0_arr)
+        self._q_deriv.reset(q0_arr)
+        # τ̂ = w − g J_n q̇ with q̇ = 0 → w = tau0.
+        self._w[:] = tau0_arr if self.params.dob_enabled else 0.0
+        self._tau[:] = tau0_arr
+        self._tau_dis[:] = self._w
+        self._ready = True
+
+    def step(self, q_cmd: ArrayLike, q: ArrayLike, qd_sim: ArrayLike | None = None) -> NDArray[np.float64]:
+        """One controller period.
+
+        Args:
+            q_cmd: Commanded joint positions (6,) [rad].
+            q: Measured joint positions (6,) [rad].
+            qd_sim: Measured joint velocities (6,) [rad/s]; required when
+                ``velocity_source="sim"``, ignored for ``"pseudo"``.
+
+        Returns:
+            The joint torque τ (6,) [N·m]. This is an array the controller owns and overwrites on
+            the next step: copy it if you keep it.
+        """
+        if not self._ready:
+            raise RuntimeError("call reset(q0, tau0) before step()")
+        p = self.params
+        qd_cmd = self._cmd_deriv.step(q_cmd)
+        if p.velocity_source == "pseudo":
+            qd = self._q_deriv.step(q)
+        else:
+            if qd_sim is None:
+                raise ValueError("velocity_source='sim' needs qd_sim")
+            qd = qd_sim
+        # q̈_ref = Kp (q_cmd − q) + Kd (q̇_cmd − q̇)
+        np.subtract(q_cmd, q, out=self._qdd_ref)
+        self._qdd_ref *= p.kp
+        np.subtract(qd_cmd, qd, out=self._tmp)
+        self._tmp *= p.kd
+        self._qdd_ref += self._tmp
+        np.multiply(p.jn, self._qdd_ref, out=self._tau)
+        if p.dob_enabled:
+            np.multiply(self._g_jn, qd, out=self._gjq)
+            np.subtract(self._w, self._gjq, out=self._tau_dis)
+            self._tau += self._tau_dis
+        if p.torque_limit is not None:
+            np.clip(self._tau, -p.torque_limit, p.torque_limit, out=self._tau)
+        if p.dob_enabled:
+            # Observer input u = τ (as sent) + g J_n q̇; exact ZOH low-pass update for the next step.
+            np.add(self._tau, self._gjq, out=self._tmp)
+            self._tmp -= self._w
+            self._tmp *= self._a_dob
+            self._w += self._tmp
+        return self._tau
+
+    @property
+    def disturbance_estimate(self) -> NDArray[np.float64]:
+        """τ̂_dis of the last step (6,) [N·m] (owned, overwritten each step)."""
+        return self._tau_dis
+
+    @property
+    def qdd_ref(self) -> NDArray[np.float64]:
+        """q̈_ref of the last step (6,) [rad/s²] (owned, overwritten each step)."""
+        return self._qdd_ref
+
+    @property
+    def qd_cmd(self) -> NDArray[np.float64]:
+        """Pseudo-derivative of q_cmd from the last step (6,) [rad/s] (owned)."""
+        return self._cmd_deriv.y

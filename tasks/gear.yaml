@@ -1,0 +1,39 @@
+# Gear insertion with teeth alignment — Oikawa et al. 2020, Sec. IV (the paper's second task):
+# a grasped spur gear goes onto a fixed shaft (20 µm clearance, 10 mm shaft) and must mesh with two
+# pre-fixed gears whose angles are unknown. K1-K4 find the shaft; K5 rocks the gear about z under the
+# insertion force until the teeth fall into mesh. Every value the paper does not give is "# assumption".
+extends: peg.yaml
+name: gear
+description: Gear onto a fixed shaft with 20 µm clearance, meshing with two fixed gears; K1-K5.
+
+geometry:
+  kind: gear
+  module_mm: 2.0                    # assumption
+  teeth: 20                         # assumption
+  face_width_mm: 10.0               # assumption
+  backlash_mm: 0.1                  # assumption: per mesh (teeth thinned 0.05 mm at the pitch circle)
+  tooth_end_chamfer_mm: 0.2         # assumption
+  gear_mass_kg: 0.1                 # assumption
+  bore_diameter_mm: 10.07           # paper: 20 µm clearance on a 10 mm shaft (10.05 assumed as for the peg)
+  bore_segments: 16                 # assumption: the bore as 16 flat segments (never one concave mesh)
+  shaft_diameter_mm: 10.05          # paper/assumption, see bore_diameter_mm
+  shaft_tip_chamfer_mm: 0.5         # assumption
+  shaft_height_above_gears_mm: 3.0  # assumption: the shaft top stands 3 mm above the fixed gears' faces
+  shaft_position_m: [0.35, 0.0, 0.10]  # assumption
+  fixed_gear_teeth: 20              # assumption
+  fixed_gear_offsets_mm: [[-40.0, 0.0], [40.0, 0.0]]  # assumption: centre distance = module x teeth
+  fixed_gear_phase_range_deg: 9.0   # assumption: one random phase in ±9° (half a tooth), shared so one yaw meshes both
+  friction: 0.3                     # assumption
+
+stiffness:
+  matrices:
+    K5:
+      translational: [300.0, 300.0, 400.0]   # paper: diag(300, 300, 400)
+      rotational: [5.0, 5.0, 5.0]   # assumption: at the paper's 50 Nm/rad the rocking saturates near 2.5° (DESIGN §3, seventh round)
+      time_varying:
+        - {row: rz, col: z, amplitude: 200.0, omega_rad_s: 6.283185307179586, phase_rad: 0.0}  # paper: 200·sin(ωt); ω = 2π rad/s is an assumption
+      note: "teeth alignment: rocks the gear about z under the insertion force"
+  actions: [K1, K2, K3, K4, K5]
+
+termination:
+  max_steps: 250                    # assumption: 5 s; alignment adds ≈1 s to the peg task's search and insertion

@@ -1,0 +1,7 @@
+# Hard variant of peg.yaml: no chamfer on the peg tip (DESIGN §3: from (-3, +3) mm no switching
+# policy inserted an unchamfered peg in the prototype).
+extends: peg.yaml
+name: peg-unchamfered
+description: Peg-in-hole, 20 µm clearance, unchamfered peg.
+geometry:
+  peg_tip_chamfer_mm: 0.0

@@ -1,0 +1,137 @@
+# Peg-in-hole with 20 µm clearance — Oikawa et al. 2020, Sec. IV (the paper's first task).
+# Every value the paper does not give is marked "# assumption"; DESIGN.md §3/§5 says where it came from.
+# Units follow the key names (_mm, _um, _ms, _deg ...); unsuffixed values are SI.
+name: peg
+description: Peg-in-hole, 20 µm clearance, start at (-3, +3) mm from the nominal hole, K1-K4.
+seed: 0
+
+geometry:
+  kind: peg_in_hole
+  peg_diameter_mm: 10.05            # paper
+  hole_diameter_mm: 10.07           # paper (20 µm clearance)
+  peg_length_mm: 40.0               # assumption
+  peg_mass_kg: 0.1                  # assumption
+  peg_tip_chamfer_mm: 0.5           # assumption: 0.5 mm x 45°; 0.2 mm never captured, 1 mm gave larger impacts (DESIGN §3)
+  hole_edge_chamfer_mm: 0.0         # assumption: plain hole edge
+  hole_depth_mm: 20.0               # assumption
+  hole_wall_mm: 12.0                # assumption
+  hole_sides: 16                    # assumption: the hole is a regular 16-gon of flat walls in the simulator
+  hole_position_m: [0.35, 0.0, 0.10]  # assumption: top centre of the nominal hole in the robot's base frame
+  friction: 0.3                     # assumption: steel on steel, dry
+
+physics:
+  length_unit: mm                   # assumption: Bullet's margins are 0.001 world units; in mm they are 1 µm (DESIGN §3)
+  solver_iterations: 200            # assumption
+  contact_erp: 0.9                  # assumption
+  contact_slop_m: 1.0e-8            # assumption
+  contact_breaking_threshold_m: 1.0e-4  # assumption
+  substeps: 1                       # assumption
+
+robot:
+  model: xarm6                      # assumption: a six-DOF arm like the paper's; the xArm6 ships with pybullet_data
+  tool_offset_mm: 40.0              # assumption: flange to peg tip
+
+grasp:
+  kind: compliant                   # assumption: a rigid weld made impacts unphysical (DESIGN §3, fourth round)
+  translational_stiffness_N_per_m: 2.0e4   # assumption
+  translational_damping_ratio: 1.0  # assumption
+  tilt_stiffness_Nm_per_rad: 5.0    # assumption
+  tilt_damping_ratio: 0.7           # assumption
+  torsion_stiffness_Nm_per_rad: 0.45  # assumption: stiffer went unstable at a 1 ms explicit step
+  torsion_damping_ratio: 0.7        # assumption
+
+sensor:
+  tare_s: 0.1                       # assumption: the F/T reading is tared over the last 0.1 s of settling
+  force_noise_N: 0.0                # assumption: noise-free
+  torque_noise_Nm: 0.0              # assumption
+  lowpass_hz: null                  # assumption: no sensor filter
+
+controller:
+  period_ms: 1.0                    # paper (T_s^c)
+  kp: 500.0                         # paper: diag(500) x 6, 1/s²
+  kd: 50.0                          # paper: diag(50) x 6, 1/s
+  nominal_inertia: mass_matrix_diagonal  # assumption: the paper's J_n = diag(1.58, 2.08, 1.09, 0.081, 0.112, 0.035) belongs to its robot and diverges on the xArm6
+  deriv_filter_hz: 12.0             # paper (g): pseudo-differentiation of the joint command
+  dob_cutoff_rad_s: 200.0           # assumption
+  velocity_source: sim              # assumption: a 12 Hz pseudo-derivative of q made the DOB loop unstable here (DESIGN §3)
+
+admittance:
+  period_ms: 1.0                    # paper: 1 ms performed best (Table II)
+  discretisation: exact             # assumption: zero-order-hold-exact discretisation of M ẍ + D ẋ + K x = F
+  mass: [1.0, 1.0, 1.0, 0.01, 0.01, 0.01]  # assumption: kg, kg·m²
+  damping_ratio: 2.5                # assumption: 1.0 oscillated in the hole; 2.0 and 2.5 worked (DESIGN §3)
+  reanchor_on_switch: false         # the paper's method: the admittance state stays continuous across switches
+
+stiffness:
+  rotational_default: [50.0, 50.0, 50.0]   # paper: K^r = diag(50, 50, 50) Nm/rad
+  matrices:
+    K1:
+      # The printed K1 ([[525,194,-194],[194,662,137],[-194,137,662]]) does not slide toward +x and -y
+      # equally as the text says (DESIGN §1). Its entries are, to rounding, K2 rotated by -45° about z:
+      # this is that rotation, the paper's own recipe. tasks/peg-printed-k1.yaml keeps the printed one.
+      derive: {from: K2, rotate: {axis: z, angle_deg: -45.0}}
+      note: "slide toward +x and -y under a contact force (derived from K2)"
+    K2:
+      translational: [[525.0, 0.0, -275.0], [0.0, 800.0, 0.0], [-275.0, 0.0, 525.0]]   # paper
+      note: "slide toward +x"
+    K3:
+      translational: [[800.0, 0.0, 0.0], [0.0, 525.0, 275.0], [0.0, 275.0, 525.0]]     # paper
+      note: "slide toward -y"
+    K4:
+      translational: [300.0, 300.0, 800.0]   # paper: diag(300, 300, 800)
+      note: "insertion: soft in x-y, stiff in z"
+
+trajectory:
+  start_height_mm: 1.5              # assumption: start 1.5 mm above the hole's top surface
+  descent_speed_mm_s: 5.0           # assumption: faster approaches kicked the peg sideways (DESIGN §3)
+  travel_below_surface_mm: 12.0     # assumption: the reference stops 12 mm below the surface
+  settle_s: 0.3                     # assumption: settling before the episode clock starts (tare at its end)
+
+initial:
+  offset:
+    kind: fixed
+    center_mm: [-3.0, 3.0]          # paper: start at negative p_x, positive p_y, 3 mm offset
+    half_width_mm: [0.0, 0.0]
+  hole_jitter_mm: 0.5               # assumption: true hole = nominal + uniform ±0.5 mm per axis
+  tilt_deg: 0.0                     # paper: 0° (2° in the tilted experiment)
+
+state:
+  xy_scale_m: 0.005                 # assumption: p_x, p_y divided by 5 mm (the paper feeds metres)
+  goal_depth_mm: 10.0               # assumption: p_z^g, 10 mm below the hole top
+  force_scale_N: [20.0, 20.0, 40.0] # paper: f^m
+  torque_scale_Nm: [1.0, 1.0]       # paper: tau^m
+
+reward:
+  horizon_K: 500                    # paper: r = 1 - t/K on success, K = 500
+  failure: -1.0                     # paper
+  step_cost: 0.0                    # assumption: no per-step cost; the short step limit makes stalling costly
+
+termination:
+  max_steps: 150                    # assumption: 3 s. With the paper's 500 steps and γ = 0.99 a greedy policy learned to stall (DESIGN §3, sixth round)
+  success_depth_mm: 10.0            # assumption
+  success_lateral_mm: 1.0           # assumption: and the tip within 1 mm of the true hole axis (inside the hole)
+  force_limit_N: 50.0               # assumption: damage limit
+  torque_limit_Nm: 2.0              # assumption: damage limit
+  limit_filter_ms: 10.0             # assumption: limits judged on a 10 ms mean (1 ms spikes come from rigid contact)
+  lateral_limit_mm: 8.0             # assumption
+  contact_threshold_N: 0.5          # assumption: contact time = first sample with |F| above this
+  search_depth_mm: 0.5              # assumption: search ends when the tip is 0.5 mm below the hole top
+
+agent:
+  period_ms: 20.0                   # paper (T_s^NN)
+
+dqn:                                # assumption: all of it (DESIGN §5); the paper gives none
+  hidden: [64, 64]
+  learning_rate: 1.0e-3
+  gamma: 0.99
+  buffer_size: 50000
+  batch_size: 64
+  target_sync_steps: 500
+  epsilon_start: 1.0
+  epsilon_decay: 0.98               # ε ← β·ε per episode (paper's rule; β assumed)
+  epsilon_min: 0.02
+  learning_starts: 500
+  train_every_steps: 1
+  grad_clip: 10.0
+  eval_every_episodes: 50
+  eval_episodes: 10

@@ -1,0 +1,146 @@
+"""The task schema: shipped tasks validate, bad files fail with file, field and reason."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from stiffrl.config import TaskError, load_design_spec, load_task
+
+TASKS = Path(__file__).resolve().parents[1] / "tasks"
+ALL_TASKS = sorted(TASKS.glob("*.yaml"))
+
+
+@pytest.mark.parametrize("path", ALL_TASKS, ids=lambda p: p.name)
+def test_every_shipped_task_validates(path: Path) -> None:
+    task = load_task(path)
+    assert task.n_actions == len(task.stiffness.action_set()) >= 1
+    assert task.ticks_per_action == round(task.agent.period_ms / task.controller.period_ms)
+
+
+def test_peg_task_values() -> None:
+    t = load_task(TASKS / "peg.yaml")
+    assert t.geometry.clearance_m == pytest.approx(20e-6, abs=1e-12)
+    assert t.stiffness.action_names == ["K1", "K2", "K3", "K4"]
+    assert t.ticks_per_action == 20
+    assert t.controller.kp == (500.0,) * 6
+    ks = dict(t.stiffness.action_set())
+    k4 = ks["K4"].base
+    np.testing.assert_allclose(np.diag(k4), [300, 300, 800, 50, 50, 50])
+    # K1 is K2 rotated by -45° about z: equal +x and -y deflection under +f_z.
+    d = np.linalg.solve(ks["K1"].base, [0, 0, 1.0, 0, 0, 0])[:3] * 1e3
+    np.testing.assert_allclose(d, [0.972, -0.972, 2.625], atol=1e-3)
+
+
+def test_printed_k1_variant_keeps_the_paper_matrix() -> None:
+    t = load_task(TASKS / "peg-printed-k1.yaml")
+    k1 = dict(t.stiffness.action_set())["K1"].base
+    np.testing.assert_allclose(k1[:3, :3], [[525, 194, -194], [194, 662, 137], [-194, 137, 662]])
+    d = np.linalg.solve(k1, [0, 0, 1.0, 0, 0, 0])[:3] * 1e3
+    np.testing.assert_allclose(d, [0.968, -0.684, 1.936], atol=1e-3)
+    # everything else is inherited from peg.yaml
+    assert t.geometry == load_task(TASKS / "peg.yaml").geometry
+
+
+def test_gear_task_has_time_varying_k5() -> None:
+    t = load_task(TASKS / "gear.yaml")
+    assert t.geometry.kind == "gear"
+    names = t.stiffness.action_names
+    assert names == ["K1", "K2", "K3", "K4", "K5"]
+    k5 = dict(t.stiffness.action_set())["K5"]
+    assert k5.is_time_varying
+    out = np.empty((6, 6))
+    k5.at(0.25, out=out)  # sin(2π·0.25) = 1
+    assert out[5, 2] == pytest.approx(200.0)
+    assert out[2, 2] == pytest.approx(400.0)
+
+
+def _write(tmp_path: Path, text: str, name: str = "t.yaml") -> Path:
+    p = tmp_path / name
+    p.write_text(text, encoding="utf-8")
+    return p
+
+
+MINIMAL = """
+name: t
+geometry: {kind: peg_in_hole, peg_diameter_mm: 10.05, hole_diameter_mm: 10.07}
+stiffness:
+  matrices:
+    K4: {translational: [300, 300, 800]}
+"""
+
+
+def test_minimal_task_validates(tmp_path: Path) -> None:
+    t = load_task(_write(tmp_path, MINIMAL))
+    assert t.n_actions == 1
+
+
+@pytest.mark.parametrize(
+    ("text", "needle"),
+    [
+        ("", "the file is empty"),
+        ("- a\n- b\n", "top level must be a mapping"),
+        ("name: [unclosed\n", "not valid YAML at line"),
+        (MINIMAL + "bogus: 1\n", "bogus: unknown key"),
+        (MINIMAL.replace("10.05", "'wide'"), "geometry.peg_diameter_mm"),
+        (MINIMAL.replace("10.07}", "10.07, clearance_um: -3}"), "clearance_um -3.0 disagrees"),
+        (MINIMAL.replace("hole_diameter_mm: 10.07", "clearance_um: -30000"), "not positive"),
+        (MINIMAL + "controller: {period_ms: -1}\n", "controller.period_ms"),
+        (MINIMAL + "agent: {period_ms: 2.5}\n", "agent.period_ms = 2.5 is not a whole multiple"),
+        (MINIMAL + "admittance: {period_ms: 1.5}\n", "admittance.period_ms = 1.5 is not a whole multiple"),
+        (MINIMAL.replace("[300, 300, 800]", "[[1, 0, 0], [0, 1]]"), "must be 3×3"),
+        (MINIMAL.replace("[300, 300, 800]", "[0, 300, 800]"), "K4: the matrix is singular"),
+        (MINIMAL + "controller: {kp: [1, 2]}\n", "controller.kp"),
+        (MINIMAL.replace("stiffness:", "stiffnes:"), "stiffnes: unknown key"),
+        (MINIMAL.replace("K4: {translational", "K4: {full: [[1]], translational"), "exactly one of"),
+        (MINIMAL + "  actions: [K9]\n", "not in matrices"),
+        (MINIMAL + "admittance: {damping_ratio: null}\n", "exactly one of damping_ratio and damping"),
+    ],
+)
+def test_bad_task_files_fail_with_file_field_and_reason(tmp_path: Path, text: str, needle: str) -> None:
+    path = _write(tmp_path, text)
+    with pytest.raises(TaskError) as info:
+        load_task(path)
+    msg = str(info.value)
+    assert msg.startswith(str(path) + ": ")
+    assert needle in msg
+    assert "\n" not in msg
+
+
+def test_missing_file_and_extends_cycle(tmp_path: Path) -> None:
+    with pytest.raises(TaskError, match="no such file"):
+        load_task(tmp_path / "absent.yaml")
+    _write(tmp_path, "extends: b.yaml\n", "a.yaml")
+    _write(tmp_path, "extends: a.yaml\n", "b.yaml")
+    with pytest.raises(TaskError, match="cycle"):
+        load_task(tmp_path / "a.yaml")
+
+
+def test_derivation_cycle_and_unknown_source(tmp_path: Path) -> None:
+    cyc = MINIMAL + (
+        "    A: {derive: {from: B, rotate: {axis: z, angle_deg: 1}}}\n"
+        "    B: {derive: {from: A, rotate: {axis: z, angle_deg: 1}}}\n"
+    )
+    with pytest.raises(TaskError, match="derivation cycle"):
+        load_task(_write(tmp_path, cyc))
+    unk = MINIMAL + "    A: {derive: {from: Z, rotate: {axis: z, angle_deg: 1}}}\n"
+    with pytest.raises(TaskError, match="no matrix named 'Z'"):
+        load_task(_write(tmp_path, unk))
+
+
+def test_task_round_trips_through_yaml(tmp_path: Path) -> None:
+    t = load_task(TASKS / "gear.yaml")
+    again = load_task(_write(tmp_path, t.to_yaml()))
+    assert again == t
+
+
+def test_design_spec(tmp_path: Path) -> None:
+    spec = load_design_spec(TASKS.parent / "docs" / "examples" / "k2-design.yaml")
+    defo, f = spec.arrays()
+    assert defo.shape == (6, 6)
+    assert f.shape == (6,)
+    bad = _write(tmp_path, "name: K\naxes: {x: {wrench: 1, deformation_mm_mrad: [1, 0, 0, 0, 0, 0]}}\n")
+    with pytest.raises(TaskError, match="axes is missing y, z, rx, ry, rz"):
+        load_design_spec(bad)
