@@ -12,7 +12,10 @@ Discretisations (``discretisation=``):
   B_d from the augmented exponential (valid even for singular A_c). The (A_d, B_d) of a constant
   (K, D) is cached under the caller's ``key`` (the action index), so switching between actions
   costs nothing after the first use. A time-varying K is frozen at K(t_k) for update k and
-  (A_d, B_d) is recomputed every update (one 18×18 matrix exponential).
+  (A_d, B_d) is computed for that K (one 18×18 matrix exponential, ≈ 200 µs here). When the
+  variation period is a whole number N ≤ 10 000 of update periods and t lies on the update grid
+  (t = j·T), the pair for phase j mod N is cached, so after the first variation period an update
+  costs the same as for a constant K (the reused matrices equal the recomputed ones to rounding).
 * ``"euler"`` — semi-implicit (symplectic) Euler at step T: v ← v + T·M⁻¹(F − D v − K x);
   x ← x + T·v. This is what a naive real-time implementation does; it goes unstable at coarse T
   (with ζ = 2.5 and the paper's M, K at 20 ms).
@@ -36,6 +39,9 @@ from stiffrl.control.stiffness import (
     nominal_stiffness,
 )
 from stiffrl.control.timing import ticks_per
+
+#: Largest number of cached phases of a periodic K(t) (10 000 × 1.7 kB ≈ 17 MB).
+_MAX_PHASES = 10_000
 
 
 class AdmittanceModel:
@@ -80,6 +86,9 @@ class AdmittanceModel:
         self._a: NDArray[np.float64] | None = None
         self._b: NDArray[np.float64] | None = None
         self._k_tv: TimeVaryingStiffness | None = None
+        self._tv_cache: dict[Any, tuple[TimeVaryingStiffness, NDArray[np.float64], dict]] = {}
+        self._tv_phases: dict[int, tuple[NDArray[np.float64], NDArray[np.float64]]] | None = None
+        self._tv_phase_count = 1
         self._d: NDArray[np.float64] | None = None
         self._tick = 0
 
@@ -91,17 +100,18 @@ class AdmittanceModel:
             k: Constant stiffness (6, 6) or a :class:`TimeVaryingStiffness`.
             d: Damping (6, 6) [N·s/m, N·m·s/rad].
             key: Hashable cache key (e.g. the action index) for the discrete matrices of a constant
-                K. The same key must always come with the same (K, D); a mismatch raises
-                ValueError rather than silently using stale matrices. None disables caching.
+                K, or the per-phase matrices of a periodic K(t). The same key must always come
+                with the same (K, D); a mismatch raises ValueError rather than silently using
+                stale matrices. None disables caching across selections.
         """
         d_arr = np.asarray(d, dtype=np.float64)
         if d_arr.shape != (6, 6):
             raise ValueError(f"D must be (6, 6), got shape {d_arr.shape}")
         self._d = d_arr.copy()
         if isinstance(k, TimeVaryingStiffness) and k.is_time_varying:
-            # Matrices depend on t: recomputed in update(); nothing to cache.
             self._k_tv = k
             self._a = self._b = None
+            self._tv_phases = self._phase_cache(k, d_arr, key)
             return
         k_arr = nominal_stiffness(k)
         self._k_tv = None
@@ -114,6 +124,32 @@ class AdmittanceModel:
             if key is not None:
                 self._cache[key] = (a, b, k_arr.copy(), d_arr.copy())
         self._a, self._b = a, b
+
+    def _phase_cache(
+        self, k: TimeVaryingStiffness, d: NDArray[np.float64], key: Any
+    ) -> dict[int, tuple[NDArray[np.float64], NDArray[np.float64]]] | None:
+        """Per-phase (A, B) store for a periodic K(t), or None when the period is not on the grid."""
+        period = k.period_s
+        assert period is not None
+        try:
+            n_phases = ticks_per(period, self.period_s)
+        except ValueError:
+            return None
+        if n_phases > _MAX_PHASES:
+            return None
+        self._tv_phase_count = n_phases
+        if key is None:
+            return {}
+        cached = self._tv_cache.get(key)
+        if cached is not None:
+            k_cached, d_cached, phases = cached
+            same_k = k_cached is k or (np.array_equal(k_cached.base, k.base) and k_cached.terms == k.terms)
+            if not (same_k and np.array_equal(d_cached, d)):
+                raise ValueError(f"cache key {key!r} was used before with a different (K(t), D)")
+            return phases
+        phases = {}
+        self._tv_cache[key] = (k, d.copy(), phases)
+        return phases
 
     def set_stiffness_ratio(self, k: StiffnessLike, zeta: float, key: Any = None) -> None:
         """Select K with D = :func:`damping_from_ratio` (M, K, ζ), cached per key.
@@ -153,8 +189,20 @@ class AdmittanceModel:
             if t is None:
                 raise ValueError("a time-varying stiffness needs the update time t")
             assert self._d is not None
-            k_t = self._k_tv.at(t, out=self._k_t)
-            a, b = admittance_transition(self._m_inv, self._d, k_t, self.period_s, self.discretisation)
+            phases = self._tv_phases
+            phase = -1
+            if phases is not None:
+                steps = t / self.period_s
+                j = round(steps)
+                if abs(steps - j) <= 1e-6:
+                    phase = j % self._tv_phase_count
+            pair = phases.get(phase) if phases is not None and phase >= 0 else None
+            if pair is None:
+                k_t = self._k_tv.at(t, out=self._k_t)
+                pair = admittance_transition(self._m_inv, self._d, k_t, self.period_s, self.discretisation)
+                if phases is not None and phase >= 0:
+                    phases[phase] = pair
+            a, b = pair
         else:
             if self._a is None or self._b is None:
                 raise RuntimeError("call set_stiffness() before update()")

@@ -389,9 +389,10 @@ class SerialChain:
             r10, r11 = r10 * c + r11 * s, r11 * c - r10 * s
             r20, r21 = r20 * c + r21 * s, r21 * c - r20 * s
             # p ← p + R t, then R ← R F: the next joint's (or the tool's) fixed transform.
-            px += r00 * tx + r01 * ty + r02 * tz
-            py += r10 * tx + r11 * ty + r12 * tz
-            pz += r20 * tx + r21 * ty + r22 * tz
+            if tx or ty or tz:
+                px += r00 * tx + r01 * ty + r02 * tz
+                py += r10 * tx + r11 * ty + r12 * tz
+                pz += r20 * tx + r21 * ty + r22 * tz
             if kind == _ROT_X:  # F = Rx(α): f11 = f22 = cos α, f21 = −f12 = sin α
                 r01, r02 = r01 * f11 + r02 * f21, r02 * f22 + r01 * f12
                 r11, r12 = r11 * f11 + r12 * f21, r12 * f22 + r11 * f12
@@ -471,7 +472,7 @@ class SerialChain:
         if out_jac is None:
             out_jac = np.array(jac).reshape(-1, 6).T
         else:
-            out_jac.T.reshape(-1)[...] = jac  # .T of a C array is F-contiguous: reshape is a view
+            out_jac[...] = np.array(jac).reshape(-1, 6).T
         return pos, rot, out_jac
 
 
@@ -570,8 +571,11 @@ def _pose_error_floats(
 def _solve(A: FloatArray, b: Sequence[float]) -> list[float]:
     """A⁻¹ b as a list of floats, raising IKError when A is singular."""
     if _lapack_solve1 is not None:
-        x = _lapack_solve1(A, np.array(b)).tolist()
-        if math.isfinite(sum(x)):  # a singular A gives nan/inf here, not an exception
+        try:
+            x = _lapack_solve1(A, np.array(b)).tolist()
+        except RuntimeWarning:  # singular A while warnings are errors
+            x = [math.nan]
+        if math.isfinite(sum(x)):  # a singular A gives nan (and a RuntimeWarning), not an exception
             return x
     # Slow path, and the error message: np.linalg.solve raises LinAlgError on a singular matrix.
     try:

@@ -81,21 +81,28 @@ def _norm1(a: NDArray[np.float64]) -> float:
     return float(np.abs(a).sum(axis=0).max())
 
 
-def _ell(a: NDArray[np.float64], m: int) -> int:
+class _AbsPowerNorms:
+    """‖|A|^p‖₁ for increasing p, sharing the vector–matrix products between Padé degrees."""
+
+    def __init__(self, a: NDArray[np.float64]) -> None:
+        self._abs_a = np.abs(a)
+        # ‖B‖₁ of a non-negative B is the max entry of 1ᵀB, so |A|^p needs only vector products.
+        self._row = np.ones(a.shape[0])
+        self._p = 0
+
+    def __call__(self, p: int) -> float:
+        while self._p < p:
+            self._row = self._row @ self._abs_a
+            self._p += 1
+        return float(self._row.max())
+
+
+def _ell(norm_abs_power: float, norm_a: float, m: int) -> int:
     """ℓ(A, m): extra squarings so rounding in the degree-m Padé stays below unit roundoff."""
-    abs_a = np.abs(a)
-    p = 2 * m + 1
-    # ‖|A|^p‖₁ exactly: the max entry of 1ᵀ|A|^p, by p vector–matrix products.
-    row = np.ones(a.shape[0])
-    for _ in range(p):
-        row = row @ abs_a
-    norm_a = _norm1(a)
-    if norm_a == 0.0:
+    if norm_a == 0.0 or norm_abs_power == 0.0:
         return 0
-    alpha = float(row.max()) / (_ABS_C_RECIP[m] * norm_a)
-    if alpha == 0.0:
-        return 0
-    return max(0, int(math.ceil(math.log2(alpha / _UNIT_ROUNDOFF) / (2 * m))))
+    alpha = norm_abs_power / (_ABS_C_RECIP[m] * norm_a)
+    return max(0, math.ceil(math.log2(alpha / _UNIT_ROUNDOFF) / (2 * m)))
 
 
 def expm(a: NDArray[np.float64]) -> NDArray[np.float64]:
@@ -131,20 +138,23 @@ def expm(a: NDArray[np.float64]) -> NDArray[np.float64]:
     d6 = _norm1(a6) ** (1.0 / 6.0)
     eta1 = max(d4, d6)
     powers = {2: a2, 4: a4, 6: a6}
+    norm_a = _norm1(a)
+    abs_power = _AbsPowerNorms(a)
     for m in (3, 5):
-        if eta1 <= _THETA[m] and _ell(a, m) == 0:
+        if eta1 <= _THETA[m] and _ell(abs_power(2 * m + 1), norm_a, m) == 0:
             return _pade_low(a, eye, m, powers)
     a8 = a4 @ a4
     powers[8] = a8
     d8 = _norm1(a8) ** 0.125
     eta3 = max(d6, d8)
     for m in (7, 9):
-        if eta3 <= _THETA[m] and _ell(a, m) == 0:
+        if eta3 <= _THETA[m] and _ell(abs_power(2 * m + 1), norm_a, m) == 0:
             return _pade_low(a, eye, m, powers)
     d10 = _norm1(a4 @ a6) ** 0.1
     eta5 = min(eta3, max(d8, d10))
-    s = max(0, int(math.ceil(math.log2(eta5 / _THETA[13])))) if eta5 > 0.0 else 0
-    s += _ell(a / 2.0**s, 13)
+    s = max(0, math.ceil(math.log2(eta5 / _THETA[13]))) if eta5 > 0.0 else 0
+    # ℓ of 2^-s A: ‖|2^-s A|^27‖₁ / ‖2^-s A‖₁ = 2^{-26 s} ‖|A|^27‖₁ / ‖A‖₁.
+    s += _ell(abs_power(27) * 2.0 ** (-27 * s), norm_a * 2.0**-s, 13)
     scale = 2.0**-s
     r = _pade13(a * scale, eye, a2 * scale**2, a4 * scale**4, a6 * scale**6)
     for _ in range(s):

@@ -307,3 +307,22 @@ def test_errors() -> None:
     with pytest.raises(ValueError, match="time"):
         model.update(np.zeros(6))
     assert isinstance(k5(), TimeVaryingStiffness)
+
+
+def test_time_varying_phase_cache_matches_recomputation() -> None:
+    kt = k5()
+    d = damping_from_ratio(M, kt.base, ZETA)
+    model = AdmittanceModel(M, 0.02, "exact")
+    model.set_stiffness(kt, d, key=5)
+    rng = np.random.default_rng(2)
+    z = np.zeros(12)
+    m_inv = np.linalg.inv(M)
+    # 2.5 variation periods (K5: 1 s = 50 updates): the last 1.5 periods reuse cached phases.
+    for i in range(125):
+        f = rng.normal(size=6)
+        a, b = admittance_transition(m_inv, d, kt.at(i * 0.02), 0.02, "exact")
+        z = a @ z + b @ f
+        model.update(f, t=i * 0.02)
+    assert np.allclose(np.concatenate([model.x, model.v]), z, rtol=1e-10, atol=1e-14)
+    with pytest.raises(ValueError, match="different"):
+        model.set_stiffness(kt, 2 * d, key=5)
