@@ -152,5 +152,194 @@ def design_stiffness_cmd(
         console.print(f"wrote {out}")
 
 
+def _policy_arg(task: Any, spec: str) -> str:
+    from stiffrl.experiments.rollout import make_policy
+
+    try:
+        make_policy(task, spec)
+    except ValueError as exc:
+        raise UsageError(f"--policy: {exc}") from None
+    return spec
+
+
+def _progress() -> Any:
+    from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeRemainingColumn
+
+    return Progress(
+        TextColumn("[bold]{task.description}"),
+        BarColumn(),
+        MofNCompleteColumn(),
+        TextColumn("{task.fields[status]}"),
+        TimeRemainingColumn(),
+        console=err_console,
+        transient=True,
+    )
+
+
+def _run_and_save(
+    task: Any,
+    task_path: Path,
+    policy: str,
+    jobs: list[Any],
+    workers: int,
+    out: Path | None,
+    record: bool,
+    kind: str,
+    seed: int,
+    extra_attrs: dict[str, Any] | None = None,
+) -> list[Any]:
+    """Run episodes with a progress bar; write the results file (also on Ctrl-C: what finished)."""
+    from stiffrl.experiments import rollout as ro
+    from stiffrl.io.results import Results, write_results
+
+    attrs = {
+        "kind": kind,
+        "stiffrl_version": __version__,
+        "task_name": task.name,
+        "task_file": str(task_path),
+        "task_yaml": task.to_yaml(),
+        "seed": seed,
+        "policy": policy,
+        "workers": workers,
+        **(extra_attrs or {}),
+    }
+    successes = 0
+    with _progress() as bar:
+        tid = bar.add_task(kind, total=len(jobs), status="")
+
+        def on_result(rec: Any) -> None:
+            nonlocal successes
+            successes += bool(rec.summary.get("success"))
+            bar.update(tid, advance=1, status=f"{successes} ok")
+
+        try:
+            records = ro.run_episodes(task, policy, jobs, workers=workers, record=record, on_result=on_result)
+        except KeyboardInterrupt as exc:
+            partial = getattr(exc, "partial", [])
+            if out is not None:
+                write_results(out, Results({**attrs, "interrupted": True}, partial), traces=record)
+                err_console.print(f"interrupted: {len(partial)} finished episodes saved to {out}")
+            raise typer.Exit(code=130) from None
+    if out is not None:
+        write_results(out, Results(attrs, records), traces=record)
+    return records
+
+
+def _print_summary(summary: dict[str, Any], title: str) -> None:
+    from rich.table import Table
+
+    def fmt(v: Any, unit: str = "", scale: float = 1.0, digits: int = 3) -> str:
+        return "—" if v is None else f"{v * scale:.{digits}f}{unit}"
+
+    t = Table(title=title, show_header=False)
+    t.add_column("metric")
+    t.add_column("value", justify="right")
+    rate = summary["success_rate"]
+    t.add_row("episodes", str(summary["episodes"]))
+    t.add_row("success", f"{summary['successes']} ({fmt(rate, ' %', 100, 1)})")
+    t.add_row(
+        "execution time mean / median",
+        f"{fmt(summary['mean_time_s'], ' s')} / {fmt(summary['median_time_s'], ' s')}",
+    )
+    t.add_row("search time mean", fmt(summary["mean_search_s"], " s"))
+    t.add_row("insertion time mean", fmt(summary["mean_insert_s"], " s"))
+    t.add_row("peak |F| (10 ms mean, F/T)", fmt(summary["max_force_N"], " N", digits=2))
+    t.add_row("peak |τ| (10 ms mean, F/T)", fmt(summary["max_torque_Nm"], " Nm", digits=3))
+    t.add_row("peak raw contact |F|", fmt(summary["max_contact_force_N"], " N", digits=2))
+    t.add_row("max penetration", fmt(summary["max_penetration_um"], " µm", digits=2))
+    if summary["failures"]:
+        t.add_row("failures", ", ".join(f"{k} {v}" for k, v in sorted(summary["failures"].items())))
+    console.print(t)
+
+
+OffsetOpt = Annotated[
+    tuple[float, float] | None,
+    typer.Option("--offset-mm", help="Start offset x y from the nominal hole (mm); default: the task's."),
+]
+TiltOpt = Annotated[float | None, typer.Option("--tilt-deg", help="Initial tilt (deg); default: the task's.")]
+
+
+def _reset_options(offset_mm: tuple[float, float] | None, tilt_deg: float | None) -> dict[str, Any]:
+    opts: dict[str, Any] = {}
+    if offset_mm is not None:
+        opts["offset_mm"] = tuple(offset_mm)
+    if tilt_deg is not None:
+        if not -30.0 <= tilt_deg <= 30.0:
+            raise UsageError(f"--tilt-deg {tilt_deg}: must be within ±30°")
+        opts["tilt_deg"] = tilt_deg
+    return opts
+
+
+@app.command()
+@user_errors
+def rollout(
+    task: TaskArg,
+    policy: Annotated[str, typer.Option(help="oracle, random or fixed:NAME.")] = "oracle",
+    episodes: Annotated[int, typer.Option(min=1, help="Number of episodes.")] = 1,
+    seed: Annotated[int, typer.Option(help="Run seed; episode i is seeded from (seed, i).")] = 0,
+    out: Annotated[Path | None, typer.Option(help="Results file (HDF5), written atomically.")] = None,
+    offset_mm: OffsetOpt = None,
+    tilt_deg: TiltOpt = None,
+    workers: Annotated[int, typer.Option(min=1, help="Parallel processes.")] = 1,
+    traces: Annotated[bool, typer.Option(help="Store the 1 kHz traces in --out.")] = True,
+    as_json: Annotated[bool, typer.Option("--json", help="Print the summary as JSON.")] = False,
+) -> None:
+    """Run a policy for some episodes; write traces and summaries to HDF5."""
+    from stiffrl.experiments import rollout as ro
+
+    t = load_task(task)
+    _policy_arg(t, policy)
+    jobs = ro.make_jobs(seed, episodes, _reset_options(offset_mm, tilt_deg))
+    records = _run_and_save(t, task, policy, jobs, workers, out, traces, "rollout", seed)
+    summary = ro.summarise(records)
+    if as_json:
+        sys.stdout.write(json.dumps(summary, indent=1) + "\n")
+    else:
+        _print_summary(summary, f"{t.name}: {policy}, {episodes} episodes, seed {seed}")
+        if out is not None:
+            console.print(f"wrote {out}")
+
+
+@app.command("bench")
+@user_errors
+def bench_cmd(
+    task: TaskArg,
+    seeds: Annotated[int, typer.Option(min=1, help="Oracle episodes to time.")] = 5,
+    seed: Annotated[int, typer.Option(help="First episode seed.")] = 0,
+    as_json: Annotated[bool, typer.Option("--json", help="Print the figures as JSON.")] = False,
+) -> None:
+    """Time the 1 kHz loop: real-time factor per phase and over whole oracle episodes."""
+    from rich.table import Table
+
+    from stiffrl.experiments.bench import bench
+
+    res = bench(load_task(task), seeds=seeds, seed=seed)
+    if as_json:
+        sys.stdout.write(json.dumps(res, indent=1) + "\n")
+        return
+    t = Table(title=f"{res['task']}: one core, {seeds} oracle episodes")
+    t.add_column("phase")
+    t.add_column("real-time factor", justify="right")
+    t.add_column("physics steps / s", justify="right")
+    t.add_column("share in stepSimulation", justify="right")
+    for ph in ("free", "sliding", "transition", "insertion"):
+        if f"rtf_{ph}" in res:
+            t.add_row(
+                ph,
+                f"{res[f'rtf_{ph}']:.2f}×",
+                f"{res[f'steps_per_s_{ph}']:.0f}",
+                f"{100 * res[f'physics_share_{ph}']:.0f} %",
+            )
+    t.add_row(
+        "whole episode (median)", f"{res['rtf_episode']:.2f}×", "", f"{100 * res['physics_share']:.0f} %"
+    )
+    console.print(t)
+    console.print(
+        f"{res['us_per_tick']:.0f} µs per 1 ms tick, of which {res['us_physics_per_tick']:.0f} µs in "
+        f"stepSimulation (loop / step = {res['loop_over_step']:.2f}); bare stepSimulation in free "
+        f"space {res['us_bare_step_free']:.1f} µs"
+    )
+
+
 if __name__ == "__main__":  # pragma: no cover
     app()

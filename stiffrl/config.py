@@ -158,13 +158,17 @@ Geometry = Annotated[PegInHoleGeometry | GearGeometry, Field(discriminator="kind
 # physics, robot, grasp, sensor
 # --------------------------------------------------------------------------------------------------
 class PhysicsConfig(_Model):
-    """Bullet settings. Lengths here are in SI; the simulator converts them to its own unit."""
+    """Bullet settings. Lengths are SI; the simulator converts them to its own unit.
+
+    A value left out (null) takes the measured default of ``stiffrl.sim.world.PhysicsSettings``
+    (``docs/physics.md`` has the measurements behind each).
+    """
 
     length_unit: Literal["m", "mm"] = "mm"
-    solver_iterations: int = Field(200, ge=1, le=10000)
-    contact_erp: FiniteFloat = Field(0.9, gt=0, le=1)
-    contact_slop_m: NonNegFloat = 1e-8
-    contact_breaking_threshold_m: PositiveFloat = 1e-4
+    solver_iterations: int | None = Field(None, ge=1, le=10000)
+    contact_erp: FiniteFloat | None = Field(None, gt=0, le=1)
+    contact_slop_m: NonNegFloat | None = None
+    contact_breaking_threshold: PositiveFloat | None = None
     collision_margin_m: NonNegFloat | None = None
     substeps: int = Field(1, ge=1, le=100)
     contact_stiffness: PositiveFloat | None = None
@@ -219,6 +223,7 @@ class ControllerConfig(_Model):
     kd: tuple[NonNegFloat, ...] = (50.0,) * 6
     nominal_inertia: Literal["mass_matrix_diagonal"] | tuple[PositiveFloat, ...] = "mass_matrix_diagonal"
     deriv_filter_hz: PositiveFloat = 12.0
+    command_velocity: Literal["difference", "filtered"] = "difference"
     dob_cutoff_rad_s: PositiveFloat = 200.0
     dob_enabled: bool = True
     velocity_source: Literal["sim", "pseudo"] = "sim"
@@ -501,6 +506,19 @@ class DQNConfig(_Model):
     eval_episodes: int = Field(10, ge=1)
 
 
+class OracleConfig(_Model):
+    """The privileged ``oracle`` baseline (not the paper's): it switches K from the *true* position.
+
+    K4 once the tip is within ``capture_radius_mm`` of the hole axis on both axes or below the
+    hole top by ``inserted_depth_mm``; K2 (slide +x) when aligned in y within ``align_mm``; K3
+    (slide −y) when aligned in x; K1 otherwise.
+    """
+
+    align_mm: PositiveFloat = 0.3
+    capture_radius_mm: PositiveFloat = 0.4
+    inserted_depth_mm: PositiveFloat = 0.05
+
+
 class Task(_Model):
     """A whole task: geometry, scene, control, action set, episode and learning settings."""
 
@@ -522,6 +540,7 @@ class Task(_Model):
     termination: TerminationConfig = TerminationConfig()
     agent: AgentConfig = AgentConfig()
     dqn: DQNConfig = DQNConfig()
+    oracle: OracleConfig = OracleConfig()
 
     @model_validator(mode="after")
     def _periods(self) -> Task:

@@ -19,13 +19,9 @@ geometry:
   hole_position_m: [0.35, 0.0, 0.10]  # assumption: top centre of the nominal hole in the robot's base frame
   friction: 0.3                     # assumption: steel on steel, dry
 
-physics:
+physics:                            # assumption: all of it; unset keys take the measured defaults of docs/physics.md
   length_unit: mm                   # assumption: Bullet's margins are 0.001 world units; in mm they are 1 µm (DESIGN §3)
-  solver_iterations: 200            # assumption
-  contact_erp: 0.9                  # assumption
-  contact_slop_m: 1.0e-8            # assumption
-  contact_breaking_threshold_m: 1.0e-4  # assumption
-  substeps: 1                       # assumption
+  substeps: 1                       # assumption: sub-stepping cost proportionally and bought nothing (DESIGN §3)
 
 robot:
   model: xarm6                      # assumption: a six-DOF arm like the paper's; the xArm6 ships with pybullet_data
@@ -51,7 +47,8 @@ controller:
   kp: 500.0                         # paper: diag(500) x 6, 1/s²
   kd: 50.0                          # paper: diag(50) x 6, 1/s
   nominal_inertia: mass_matrix_diagonal  # assumption: the paper's J_n = diag(1.58, 2.08, 1.09, 0.081, 0.112, 0.035) belongs to its robot and diverges on the xArm6
-  deriv_filter_hz: 12.0             # paper (g): pseudo-differentiation of the joint command
+  deriv_filter_hz: 12.0             # paper (g): the pseudo-differentiation cutoff (used for q̇ when velocity_source is pseudo)
+  command_velocity: difference      # assumption: q̇_cmd as the backward difference of the 1 kHz command; the 12 Hz filter's lag made the peg oscillate wall to wall in the hole (40 N peaks vs 8 N)
   dob_cutoff_rad_s: 200.0           # assumption
   velocity_source: sim              # assumption: a 12 Hz pseudo-derivative of q made the DOB loop unstable here (DESIGN §3)
 
@@ -135,3 +132,8 @@ dqn:                                # assumption: all of it (DESIGN §5); the pa
   grad_clip: 10.0
   eval_every_episodes: 50
   eval_episodes: 10
+
+oracle:                             # assumption: the privileged baseline's thresholds (DESIGN §3 prototype values)
+  align_mm: 0.3
+  capture_radius_mm: 0.4
+  inserted_depth_mm: 0.05

@@ -50,7 +50,11 @@ class PDDOBParams:
         kd: Velocity gain per joint (6,) [1/s].
         jn: Nominal joint inertia J_n (6,) [kg·m²].
         dob_cutoff_rad_s: Observer low-pass cutoff g [rad/s].
-        deriv_cutoff_hz: Pseudo-differentiation cutoff [Hz] (for q̇_cmd and, with
+        command_velocity: How q̇_cmd is formed: ``"difference"`` — the backward difference
+            (q_cmd − q_cmd_prev)/dt, exact for a command generated every tick; ``"filtered"`` — the
+            pseudo-derivative at ``deriv_cutoff_hz`` (its lag at the admittance loop's frequencies
+            destabilised the in-hole contact here).
+        deriv_cutoff_hz: Pseudo-differentiation cutoff [Hz] (for q̇_cmd when filtered and, with
             ``velocity_source="pseudo"``, for q̇).
         dt: Controller period [s].
         torque_limit: Symmetric torque limit per joint (6,) [N·m], or None.
@@ -64,6 +68,7 @@ class PDDOBParams:
     jn: NDArray[np.float64]
     dob_cutoff_rad_s: float = 200.0
     deriv_cutoff_hz: float = 12.0
+    command_velocity: Literal["difference", "filtered"] = "difference"
     dt: float = 1e-3
     torque_limit: NDArray[np.float64] | None = None
     velocity_source: Literal["sim", "pseudo"] = "sim"
@@ -109,6 +114,25 @@ class _PseudoDerivative:
         return self.y
 
 
+class _Difference:
+    """Backward difference (u_k − u_{k−1})/dt for a (6,) signal (in place)."""
+
+    def __init__(self, dt: float) -> None:
+        self._inv_dt = 1.0 / dt
+        self._prev = np.zeros(6)
+        self.y = np.zeros(6)
+
+    def reset(self, u0: NDArray[np.float64]) -> None:
+        self._prev[:] = u0
+        self.y[:] = 0.0
+
+    def step(self, u: NDArray[np.float64]) -> NDArray[np.float64]:
+        np.subtract(u, self._prev, out=self.y)
+        self.y *= self._inv_dt
+        self._prev[:] = u
+        return self.y
+
+
 class JointPDDOB:
     """PD acceleration reference + disturbance observer for six joints (see module docstring).
 
@@ -123,7 +147,11 @@ class JointPDDOB:
         p = params
         self._a_dob = 1.0 - math.exp(-p.dob_cutoff_rad_s * p.dt)
         self._g_jn = p.dob_cutoff_rad_s * p.jn
-        self._cmd_deriv = _PseudoDerivative(p.deriv_cutoff_hz, p.dt)
+        self._cmd_deriv = (
+            _PseudoDerivative(p.deriv_cutoff_hz, p.dt)
+            if p.command_velocity == "filtered"
+            else _Difference(p.dt)
+        )
         self._q_deriv = _PseudoDerivative(p.deriv_cutoff_hz, p.dt)
         self._w = np.zeros(6)  # observer low-pass state, LPF(τ + g J_n q̇)
         self._tau = np.zeros(6)

@@ -32,6 +32,7 @@ def params(**overrides: object) -> PDDOBParams:
         dob_cutoff_rad_s=200.0,
         deriv_cutoff_hz=12.0,
         dt=DT,
+        command_velocity="filtered",  # these step tests were designed with the 12 Hz pseudo-derivative
     )
     base.update(overrides)
     return PDDOBParams(**base)  # type: ignore[arg-type]
@@ -154,3 +155,12 @@ def test_torque_limit_and_returned_array() -> None:
         ctrl.step(np.zeros(6), np.zeros(6))
     with pytest.raises(ValueError, match="jn"):
         params(jn=np.zeros(6))
+
+
+def test_command_velocity_difference_is_the_backward_difference() -> None:
+    ctrl = JointPDDOB(params(command_velocity="difference"))
+    ctrl.reset(np.zeros(6), np.zeros(6))
+    q = np.zeros(6)
+    ramp = [np.full(6, 1e-3 * k) for k in range(1, 5)]  # 1 rad/s ramp
+    ys = [ctrl.step(u, q, q) is not None and float(ctrl.qd_cmd[0]) for u in ramp]
+    assert ys == pytest.approx([1.0, 1.0, 1.0, 1.0], rel=1e-9)

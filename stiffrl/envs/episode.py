@@ -1,0 +1,443 @@
+"""One insertion episode: the 1 kHz loop that every env, rollout and benchmark runs.
+
+Per controller tick (1 ms), in this order::
+
+    q, q̇ ← joints                          tip, R, J ← FK(q)            (what the robot knows)
+    F ← wrist F/T reading at the tip (world frame; environment on part; tared)
+    x_traj(t) ← planner                     every T_a: x_a ← admittance(F held, K_i)
+    x_cmd = x_traj + x_a  →  q_cmd = q + J⁻¹·e(x_cmd, FK(q))   (one Newton step from the measured q)
+    τ ← joint PD (acceleration reference) + DOB
+    grasp spring-damper applied → one physics step → true contact wrench, metrics, termination
+
+The stiffness index i changes only when :meth:`Episode.run` is called with a new action (every
+20 ms from the env). The admittance state is continuous across switches (the paper's method); the
+task option ``admittance.reanchor_on_switch`` re-anchors the lateral reference on a switch instead.
+
+Nothing here imports pybullet: the simulator is behind :class:`stiffrl.sim.cell.AssemblyCell`.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from stiffrl.config import Task
+from stiffrl.control.admittance import AdmittanceModel
+from stiffrl.control.dob import JointPDDOB, PDDOBParams
+from stiffrl.control.kinematics import IKError, ik_solve, ik_step, rot_x, rotvec_to_matrix
+from stiffrl.control.trajectory import LinearDescent
+from stiffrl.sim.cell import AssemblyCell
+from stiffrl.sim.sensor import WristSensor
+
+#: Failure reasons an episode can end with (``None`` while running or on success).
+FAILURE_REASONS = ("force", "torque", "lateral", "timeout", "unreachable", "unstable", "error")
+
+
+@dataclass
+class EpisodeOptions:
+    """What varies between episodes (drawn by the env from the task's distributions).
+
+    :param offset_m: start position of the tip relative to the *nominal* hole, x and y (m).
+    :param hole_error_m: true hole position minus nominal, x and y (m) — unknown to the agent.
+    :param tilt_rad: initial tilt of the part, toward the hole centre (rad).
+    :param noise_seed: seed of the sensor noise stream.
+    """
+
+    offset_m: tuple[float, float]
+    hole_error_m: tuple[float, float] = (0.0, 0.0)
+    tilt_rad: float = 0.0
+    noise_seed: int = 0
+
+
+@dataclass
+class EpisodeSummary:
+    """Outcome and metrics of one episode; times in simulated seconds from the episode start."""
+
+    success: bool = False
+    failure_reason: str | None = None
+    steps: int = 0
+    t_end: float = 0.0
+    t_contact: float | None = None
+    t_search_end: float | None = None
+    t_insert_end: float | None = None
+    peak_force_N: float = 0.0
+    peak_torque_Nm: float = 0.0
+    peak_contact_force_N: float = 0.0
+    peak_force_raw_N: float = 0.0
+    max_penetration_m: float = 0.0
+    switches: int = 0
+    detail: str = ""
+
+    @property
+    def search_time_s(self) -> float | None:
+        """Contact to the end of the search phase."""
+        if self.t_contact is None or self.t_search_end is None:
+            return None
+        return self.t_search_end - self.t_contact
+
+    @property
+    def insert_time_s(self) -> float | None:
+        """End of search to success depth."""
+        if self.t_search_end is None or self.t_insert_end is None:
+            return None
+        return self.t_insert_end - self.t_search_end
+
+    @property
+    def execution_time_s(self) -> float | None:
+        """Search + insertion (from contact to success), DESIGN §4."""
+        if not self.success or self.t_contact is None or self.t_insert_end is None:
+            return None
+        return self.t_insert_end - self.t_contact
+
+    def as_dict(self) -> dict[str, object]:
+        """Plain dict (JSON-friendly) including the derived phase times."""
+        d = {k: v for k, v in self.__dict__.items()}
+        d["search_time_s"] = self.search_time_s
+        d["insert_time_s"] = self.insert_time_s
+        d["execution_time_s"] = self.execution_time_s
+        return d
+
+
+TRACE_FIELDS: dict[str, int] = {
+    "t": 1,
+    "tip_pos": 3,  # tip from joint angles (FK), m, relative to the nominal hole
+    "part_tip_pos": 3,  # true part tip, m, relative to the true hole
+    "x_traj": 3,  # reference, m, relative to the nominal hole
+    "x_adm": 6,  # admittance deviation, m and rad
+    "wrench": 6,  # F/T reading, N and Nm, at the tip, world
+    "contact_wrench": 6,  # true contact wrench on the part at its tip, world
+    "q": 6,
+    "tau": 6,
+    "k_index": 1,
+}
+"""1 kHz trace channels and their widths (see the README's results-file layout)."""
+
+
+@dataclass
+class Trace:
+    """Preallocated 1 kHz traces of one episode (``n`` rows filled)."""
+
+    capacity: int
+    n: int = 0
+    data: dict[str, np.ndarray] = field(default_factory=dict)
+
+    def __post_init__(self) -> None:
+        for name, width in TRACE_FIELDS.items():
+            shape = (self.capacity,) if width == 1 else (self.capacity, width)
+            self.data[name] = np.zeros(shape, dtype=np.int16 if name == "k_index" else np.float64)
+
+    def arrays(self) -> dict[str, np.ndarray]:
+        """The filled part of every channel."""
+        return {k: v[: self.n] for k, v in self.data.items()}
+
+
+class Episode:
+    """The controller + simulator loop for one task (reusable across episodes: call :meth:`begin`).
+
+    Args:
+        task: the validated task.
+        record: keep the 1 kHz traces (for rollouts/evaluation; training does not need them).
+    """
+
+    def __init__(self, task: Task, record: bool = False) -> None:
+        self.task = task
+        self.record = record
+        self.cell = AssemblyCell(task)
+        self.dt = task.dt
+        self.ticks_per_action = task.ticks_per_action
+        self.actions = task.stiffness.action_set()
+        term = task.termination
+        self.max_ticks = term.max_steps * self.ticks_per_action
+        self.settle_ticks = round(task.trajectory.settle_s / self.dt)
+        self.tare_ticks = max(1, min(self.settle_ticks, round(task.sensor.tare_s / self.dt)))
+        self.filter_len = max(1, round(term.limit_filter_ms * 1e-3 / self.dt))
+        self.nominal_hole = np.asarray(self.cell.nominal_hole_top, dtype=float)
+        self.trace: Trace | None = None
+        self.summary = EpisodeSummary()
+        self.done = True
+
+    # ------------------------------------------------------------------ episode start
+    def begin(self, options: EpisodeOptions) -> None:
+        """Build the scene for these options, settle, tare; the episode clock then starts at 0.
+
+        On an unreachable start pose the episode ends at once with ``failure_reason="unreachable"``.
+        """
+        task = self.task
+        self.options = options
+        self.summary = EpisodeSummary()
+        self.done = False
+        self.t = 0.0
+        self.tick = 0
+        self.steps = 0
+        self.k_index = -1
+        self.trace = Trace(self.max_ticks) if self.record else None
+
+        # start pose: the tool points down; a tilt leans the part so its edge toward the hole is lower
+        offset = np.array([options.offset_m[0], options.offset_m[1], task.trajectory.start_height_mm * 1e-3])
+        self.start = self.nominal_hole + offset
+        r0 = rot_x(math.pi)
+        if options.tilt_rad:
+            toward = -np.array([options.offset_m[0], options.offset_m[1], 0.0])
+            norm = float(np.linalg.norm(toward))
+            toward = toward / norm if norm > 0 else np.array([1.0, 0.0, 0.0])
+            axis = np.cross([0.0, 0.0, 1.0], toward)
+            r0 = rotvec_to_matrix(-axis * options.tilt_rad) @ r0
+        self.r0 = r0
+        try:
+            q0 = ik_solve(self.cell.chain, self.cell.home_q, self.start, r0)
+        except IKError as exc:
+            self._finish("unreachable", detail=str(exc))
+            return
+        hole = self.nominal_hole.copy()
+        hole[:2] += options.hole_error_m
+        self.true_hole = hole
+        self.cell.reset(q0, hole_top=hole)
+
+        ctrl = task.controller
+        if ctrl.nominal_inertia == "mass_matrix_diagonal":
+            jn = np.diag(self.cell.mass_matrix(q0)).copy()
+        else:
+            jn = np.asarray(ctrl.nominal_inertia, dtype=float)
+        self.pd = JointPDDOB(
+            PDDOBParams(
+                kp=np.asarray(ctrl.kp),
+                kd=np.asarray(ctrl.kd),
+                jn=jn,
+                dob_cutoff_rad_s=ctrl.dob_cutoff_rad_s,
+                deriv_cutoff_hz=ctrl.deriv_filter_hz,
+                command_velocity=ctrl.command_velocity,
+                dt=self.dt,
+                torque_limit=np.asarray(task.robot.torque_limit_Nm),
+                velocity_source=ctrl.velocity_source,
+                dob_enabled=ctrl.dob_enabled,
+            )
+        )
+        self.pd.reset(q0, self.cell.holding_torques(q0))
+        adm = task.admittance
+        self.adm = AdmittanceModel(adm.mass_matrix, adm.period_ms * 1e-3, adm.discretisation, self.dt)
+        self.adm_ticks = self.adm.ticks_per_update
+        self._damping = None if adm.damping is None else np.asarray(adm.damping, dtype=float)
+        self.traj = LinearDescent(
+            start=self.start,
+            speed_m_s=task.trajectory.descent_speed_mm_s * 1e-3,
+            travel_limit_m=(task.trajectory.start_height_mm + task.trajectory.travel_below_surface_mm) * 1e-3,
+        )
+        sensor = task.sensor
+        self.sensor = WristSensor(
+            self.dt,
+            sensor.force_noise_N,
+            sensor.torque_noise_Nm,
+            np.array([*sensor.force_bias_N, *sensor.torque_bias_Nm]),
+            sensor.lowpass_hz,
+            np.random.default_rng(options.noise_seed),
+        )
+        self.q_cmd = q0.copy()
+        self.x_cmd = self.start.copy()
+        self.x_traj = self.start.copy()
+        self.lateral_anchor = np.zeros(2)
+        self.f_held = np.zeros(6)
+        self.fbuf = np.zeros((self.filter_len, 6))
+        self.fbuf_sum = np.zeros(6)
+        self._settle(q0)
+        self.pz_initial = float(self.tip[2] - self.nominal_hole[2])
+
+    def _settle(self, q0: np.ndarray) -> None:
+        """Hold the start pose while the grasp settles; tare the sensor over the last ``tare_s``."""
+        cell, pd = self.cell, self.pd
+        q_cmd = q0.copy()
+        for k in range(self.settle_ticks):
+            q, qd = cell.read_joints()
+            tau = pd.step(q_cmd, q, qd)
+            cell.step(tau)
+            if k >= self.settle_ticks - self.tare_ticks:
+                self.sensor.accumulate_tare(cell.grasp_wrench)
+        self.sensor.finish_tare()
+        q, qd = cell.read_joints()
+        self._q, self._qd = q, qd
+        self._sense(q)
+
+    def _sense(self, q: np.ndarray) -> None:
+        self.tip, self.rot, self.jac = self.cell.chain.forward_jacobian(q)
+        self.wrench = self.sensor.read(self.cell.grasp_wrench, self.cell.grasp_point, self.tip)
+
+    # ------------------------------------------------------------------ the loop
+    def set_action(self, index: int) -> None:
+        """Select stiffness ``index`` of the action set (from the next tick on)."""
+        if index == self.k_index:
+            return
+        _, k = self.actions[index]
+        adm = self.task.admittance
+        if self._damping is not None:
+            self.adm.set_stiffness(k, self._damping, key=index)
+        else:
+            assert adm.damping_ratio is not None
+            self.adm.set_stiffness_ratio(k, adm.damping_ratio, key=index)
+        if self.k_index >= 0:
+            self.summary.switches += 1
+            if adm.reanchor_on_switch:
+                # Option: keep x_cmd but move the lateral reference to the current deviation.
+                x, v = self.adm.x.copy(), self.adm.v.copy()
+                self.lateral_anchor += x[:2]
+                x[:2] = 0.0
+                v[:2] = 0.0
+                self.adm.reset(x, v)
+        self.k_index = index
+
+    def run(self, action: int, ticks: int | None = None) -> EpisodeSummary:
+        """Apply ``action`` and advance ``ticks`` controller ticks (default: one agent step).
+
+        Stops early when the episode ends; check :attr:`done`.
+        """
+        if self.done:
+            return self.summary
+        self.set_action(action)
+        self.steps += 1
+        n = self.ticks_per_action if ticks is None else ticks
+        for _ in range(n):
+            self._tick()
+            if self.done:
+                break
+        else:
+            if self.steps >= self.task.termination.max_steps:
+                self._finish("timeout")
+        self.summary.steps = self.steps
+        return self.summary
+
+    def _tick(self) -> None:
+        cell, term = self.cell, self.task.termination
+        t = self.t
+        # --- reference and admittance (ZOH: update every adm_ticks, hold between)
+        self.traj.position(t, out=self.x_traj)
+        if self.tick % self.adm_ticks == 0:
+            self.f_held[:] = self.wrench
+            self.adm.update(self.f_held, t)
+        xa = self.adm.x
+        x_cmd = self.x_cmd
+        x_cmd[0] = self.x_traj[0] + self.lateral_anchor[0] + xa[0]
+        x_cmd[1] = self.x_traj[1] + self.lateral_anchor[1] + xa[1]
+        x_cmd[2] = self.x_traj[2] + xa[2]
+        r_cmd = rotvec_to_matrix(xa[3:]) @ self.r0
+        # --- one Newton step from the measured q with the Jacobian already at hand
+        q, qd = self._q, self._qd
+        try:
+            self.q_cmd = ik_step(cell.chain, q, x_cmd, r_cmd, fk=(self.tip, self.rot, self.jac))
+        except IKError:
+            self._finish("unreachable", detail="singular Jacobian")
+            return
+        tau = self.pd.step(self.q_cmd, q, qd)
+        if not math.isfinite(float(tau.sum())):
+            self._finish("unstable", detail="non-finite joint torque")
+            return
+        cell.step(tau)
+        self.tick += 1
+        self.t = t = self.tick * self.dt
+        # --- measure
+        q, qd = cell.read_joints()
+        self._q, self._qd = q, qd
+        self._sense(q)
+        w = self.wrench
+        if not math.isfinite(float(w.sum()) + float(q.sum())):
+            self._finish("unstable", detail="non-finite state")
+            return
+        slot = self.tick % self.filter_len
+        self.fbuf_sum += w - self.fbuf[slot]
+        self.fbuf[slot] = w
+        mean = self.fbuf_sum / self.filter_len
+        f_mean = math.sqrt(mean[0] ** 2 + mean[1] ** 2 + mean[2] ** 2)
+        m_mean = math.sqrt(mean[3] ** 2 + mean[4] ** 2 + mean[5] ** 2)
+        f_raw = math.sqrt(w[0] ** 2 + w[1] ** 2 + w[2] ** 2)
+        s = self.summary
+        s.peak_force_N = max(s.peak_force_N, f_mean)
+        s.peak_torque_Nm = max(s.peak_torque_Nm, m_mean)
+        s.peak_force_raw_N = max(s.peak_force_raw_N, f_raw)
+        part_tip = cell.part_tip()
+        contact, n_contacts, pen = cell.contact_wrench(part_tip)
+        if n_contacts:
+            fc = math.sqrt(contact[0] ** 2 + contact[1] ** 2 + contact[2] ** 2)
+            s.peak_contact_force_N = max(s.peak_contact_force_N, fc)
+            s.max_penetration_m = max(s.max_penetration_m, pen)
+        if s.t_contact is None and f_raw > term.contact_threshold_N:
+            s.t_contact = t
+        rel = part_tip - self.true_hole
+        lateral_true = math.hypot(rel[0], rel[1])
+        if s.t_search_end is None and rel[2] < -term.search_depth_mm * 1e-3:
+            s.t_search_end = t
+        if self.trace is not None:
+            self._record(t, rel, contact)
+        # --- termination
+        if f_mean > term.force_limit_N:
+            self._finish("force", detail=f"10 ms-mean |F| {f_mean:.1f} N")
+        elif m_mean > term.torque_limit_Nm:
+            self._finish("torque", detail=f"10 ms-mean |τ| {m_mean:.2f} Nm")
+        elif rel[2] < -term.success_depth_mm * 1e-3 and lateral_true < term.success_lateral_mm * 1e-3:
+            s.t_insert_end = t
+            if s.t_search_end is None:
+                s.t_search_end = t
+            self._finish(None)
+        else:
+            tip_rel = self.tip - self.nominal_hole
+            if math.hypot(tip_rel[0], tip_rel[1]) > term.lateral_limit_mm * 1e-3:
+                self._finish("lateral", detail="tip beyond the lateral limit")
+            elif rel[2] < -cell.depth_limit_m:
+                self._finish("lateral", detail="part below the hole's depth (outside the hole)")
+
+    def _record(self, t: float, rel: np.ndarray, contact: np.ndarray) -> None:
+        tr = self.trace
+        assert tr is not None
+        i = tr.n
+        if i >= tr.capacity:
+            return
+        d = tr.data
+        d["t"][i] = t
+        d["tip_pos"][i] = self.tip - self.nominal_hole
+        d["part_tip_pos"][i] = rel
+        d["x_traj"][i] = self.x_traj - self.nominal_hole
+        d["x_adm"][i] = self.adm.x
+        d["wrench"][i] = self.wrench
+        d["contact_wrench"][i] = contact
+        d["q"][i] = self._q
+        d["tau"][i] = self.pd._tau
+        d["k_index"][i] = self.k_index
+        tr.n = i + 1
+
+    def _finish(self, reason: str | None, detail: str = "") -> None:
+        s = self.summary
+        s.success = reason is None
+        s.failure_reason = reason
+        s.detail = detail
+        s.t_end = getattr(self, "t", 0.0)
+        s.steps = getattr(self, "steps", 0)
+        self.done = True
+
+    # ------------------------------------------------------------------ observation
+    def observation(self, out: np.ndarray | None = None) -> np.ndarray:
+        """The agent's 8-number state, normalised as the task says (float32)."""
+        st = self.task.state
+        out = np.empty(8, dtype=np.float32) if out is None else out
+        rel = self.tip - self.nominal_hole
+        pzi = self.pz_initial
+        pzg = -st.goal_depth_mm * 1e-3
+        w = self.wrench
+        out[0] = rel[0] / st.xy_scale_m
+        out[1] = rel[1] / st.xy_scale_m
+        out[2] = (rel[2] - pzi) / (pzi - pzg)
+        out[3] = w[0] / st.force_scale_N[0]
+        out[4] = w[1] / st.force_scale_N[1]
+        out[5] = w[2] / st.force_scale_N[2]
+        out[6] = w[3] / st.torque_scale_Nm[0]
+        out[7] = w[4] / st.torque_scale_Nm[1]
+        return out
+
+    def privileged(self) -> dict[str, np.ndarray]:
+        """Ground truth the agent does not see (for the oracle and analysis): SI, world frame."""
+        part_tip = self.cell.part_tip()
+        return {
+            "part_tip_rel_hole": part_tip - self.true_hole,
+            "hole_error": self.true_hole - self.nominal_hole,
+        }
+
+    def close(self) -> None:
+        """Release the simulator."""
+        self.cell.close()

@@ -1,0 +1,153 @@
+"""Gymnasium environments: choose a stiffness every 20 ms, the 1 kHz admittance loop does the rest."""
+
+from __future__ import annotations
+
+import math
+from pathlib import Path
+from typing import Any
+
+import gymnasium as gym
+import numpy as np
+from gymnasium import spaces
+
+from stiffrl.config import Task, load_task
+from stiffrl.envs.episode import Episode, EpisodeOptions, EpisodeSummary
+from stiffrl.envs.rewards import step_reward
+
+
+class InsertionEnv(gym.Env[np.ndarray, np.int64]):
+    """Peg-in-hole with an RL-chosen non-diagonal stiffness (Oikawa et al. 2020).
+
+    A six-DOF arm (the xArm6) holds a peg through a compliant grasp above a hole whose position is
+    only known to within a few millimetres. Each step the agent picks one matrix of the task's
+    stiffness action set; for the next 20 ms (``agent.period_ms``) the 1 kHz loop runs the
+    admittance model M ẍ + D ẋ + K x = F on the wrist F/T reading, adds its deviation to a reference
+    descending at constant speed, and tracks the result with joint PD + DOB.
+
+    **Action space**: ``Discrete(M)``; action i selects ``task.stiffness.action_names[i]``.
+
+    **Observation space**: ``Box(-inf, inf, (8,), float32)``, the paper's normalised state:
+
+    ====  ==========================================  ========================================
+    idx   quantity                                     normalisation (task ``state`` section)
+    ====  ==========================================  ========================================
+    0     p_x: tip x − nominal hole x (FK, m)         / ``xy_scale_m``
+    1     p_y: tip y − nominal hole y (m)             / ``xy_scale_m``
+    2     p_z: tip z − nominal hole top (m)           (p_z − p_z^i)/(p_z^i − p_z^g), p_z^g = −goal depth
+    3–5   f_x, f_y, f_z (N)                            / ``force_scale_N``
+    6–7   τ_x, τ_y (Nm) about the tip                  / ``torque_scale_Nm``
+    ====  ==========================================  ========================================
+
+    The tip position is computed from the joint angles (what the robot knows), relative to the
+    *nominal* hole; the true hole is offset by the unknown position error. F and τ are the wrist
+    sensor's estimate of the wrench the environment exerts on the peg, at the tip, world frame
+    (a supporting surface gives +f_z), tared after settling.
+
+    **Reward** (``reward`` section): ``1 − t/K`` on success (t = steps taken), ``failure`` (−1) on any
+    failure, ``step_cost`` (default 0) otherwise.
+
+    **Termination**: success — the true tip ``success_depth_mm`` below the true hole top and within
+    ``success_lateral_mm`` of its axis (inside the hole); failure — the 10 ms-mean F/T force or
+    moment above ``force_limit_N`` / ``torque_limit_Nm``, the tip beyond ``lateral_limit_mm`` of the
+    nominal hole or below the hole's depth (outside the block), an unreachable start, a non-finite
+    state, or ``max_steps`` steps. The step limit is part of the task (the reward depends on t), so it
+    *terminates* with the failure reward; ``truncated`` is always False.
+
+    **Info**: ``t`` (simulated s), ``k_index``, ``contact`` (bool), ``t_contact``, ``t_search_end``,
+    ``t_insert_end``, ``peak_force_N``, ``peak_torque_Nm`` (10 ms means of the F/T reading),
+    ``peak_contact_force_N`` (raw true contact), ``max_penetration_m``, ``failure_reason``,
+    ``success``, and the privileged ground truth ``part_tip_rel_hole_m`` (3,) and ``hole_error_m``
+    (2,) for oracles and analysis — not part of the observation.
+
+    **Reset options**: ``offset_mm`` (x, y) start relative to the nominal hole, ``hole_error_mm``
+    (x, y), ``tilt_deg``; each overrides the task's distribution for that episode. Randomness comes
+    from ``self.np_random`` only, so the same seed gives the identical trajectory.
+
+    Version history: v0 — first release.
+    """
+
+    metadata = {"render_modes": []}  # noqa: RUF012 - gymnasium's contract
+
+    def __init__(self, task: Task | str | Path, record: bool = False) -> None:
+        self.task = task if isinstance(task, Task) else load_task(task)
+        self.episode = Episode(self.task, record=record)
+        self.action_space = spaces.Discrete(self.task.n_actions)
+        self.observation_space = spaces.Box(-np.inf, np.inf, shape=(8,), dtype=np.float32)
+        self._obs = np.zeros(8, dtype=np.float32)
+
+    # -------------------------------------------------------------------------------- gym API
+    def reset(
+        self, *, seed: int | None = None, options: dict[str, Any] | None = None
+    ) -> tuple[np.ndarray, dict[str, Any]]:
+        super().reset(seed=seed)
+        self.episode.begin(self.draw_options(options or {}))
+        return self.episode.observation(self._obs).copy(), self._info()
+
+    def step(self, action: Any) -> tuple[np.ndarray, float, bool, bool, dict[str, Any]]:
+        a = int(action)
+        if not self.action_space.contains(a):
+            raise ValueError(f"action {action!r} is not in {self.action_space}")
+        summary = self.episode.run(a)
+        done = self.episode.done
+        reward = step_reward(self.task.reward, summary, done)
+        obs = self.episode.observation(self._obs).copy()
+        return obs, reward, done, False, self._info()
+
+    def close(self) -> None:
+        self.episode.close()
+
+    # ------------------------------------------------------------------------------- helpers
+    def draw_options(self, options: dict[str, Any]) -> EpisodeOptions:
+        """This episode's start offset, hole error and tilt: from ``options`` or the task."""
+        unknown = set(options) - {"offset_mm", "hole_error_mm", "tilt_deg"}
+        if unknown:
+            raise ValueError(f"unknown reset option(s): {', '.join(sorted(unknown))}")
+        init = self.task.initial
+        rng = self.np_random
+        dist = init.offset
+        if "offset_mm" in options:
+            off = np.asarray(options["offset_mm"], dtype=float)
+        elif dist.kind == "uniform":
+            off = np.asarray(dist.center_mm) + rng.uniform(-1.0, 1.0, 2) * np.asarray(dist.half_width_mm)
+        else:
+            off = np.asarray(dist.center_mm, dtype=float)
+        if "hole_error_mm" in options:
+            err = np.asarray(options["hole_error_mm"], dtype=float)
+        else:
+            err = rng.uniform(-init.hole_jitter_mm, init.hole_jitter_mm, 2)
+        tilt = float(options.get("tilt_deg", init.tilt_deg))
+        return EpisodeOptions(
+            offset_m=(float(off[0]) * 1e-3, float(off[1]) * 1e-3),
+            hole_error_m=(float(err[0]) * 1e-3, float(err[1]) * 1e-3),
+            tilt_rad=math.radians(tilt),
+            noise_seed=int(rng.integers(2**31)),
+        )
+
+    def _info(self) -> dict[str, Any]:
+        ep = self.episode
+        s: EpisodeSummary = ep.summary
+        info: dict[str, Any] = {
+            "t": ep.t if hasattr(ep, "t") else 0.0,
+            "k_index": ep.k_index,
+            "contact": s.t_contact is not None,
+            "t_contact": s.t_contact,
+            "t_search_end": s.t_search_end,
+            "t_insert_end": s.t_insert_end,
+            "peak_force_N": s.peak_force_N,
+            "peak_torque_Nm": s.peak_torque_Nm,
+            "peak_contact_force_N": s.peak_contact_force_N,
+            "max_penetration_m": s.max_penetration_m,
+            "failure_reason": s.failure_reason,
+            "success": s.success,
+            "steps": ep.steps if hasattr(ep, "steps") else 0,
+        }
+        if ep.cell.grasp is not None and hasattr(ep, "true_hole"):
+            priv = ep.privileged()
+            info["part_tip_rel_hole_m"] = priv["part_tip_rel_hole"]
+            info["hole_error_m"] = priv["hole_error"][:2]
+        return info
+
+
+def make_env(task: Task | str | Path, record: bool = False) -> InsertionEnv:
+    """The env for a task file or a validated task."""
+    return InsertionEnv(task, record=record)

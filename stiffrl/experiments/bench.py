@@ -1,0 +1,130 @@
+"""`stiffrl bench`: where the 1 kHz loop's time goes, in simulated seconds per wall second.
+
+Phases, each timed over whole 20 ms agent steps of a real episode of the task:
+
+* ``free``: descending in free space (K1, before contact);
+* ``sliding``: K1 on the hole's top surface, sliding toward the hole;
+* ``insertion``: K4 with the tip inside the hole;
+* ``episode``: whole oracle episodes (the number the README reports), median over seeds.
+
+``physics_share`` is the fraction of the loop's time inside ``stepSimulation`` and
+``loop_over_step`` the ratio of the whole loop's cost to bare ``stepSimulation``.
+"""
+
+from __future__ import annotations
+
+import statistics
+import time
+from typing import Any
+
+import numpy as np
+import pybullet as p
+
+from stiffrl.agents.baselines import OraclePolicy
+from stiffrl.config import Task
+from stiffrl.envs.insertion import InsertionEnv
+
+
+class _StepTimer:
+    """Wraps ``pybullet.stepSimulation`` of one client to accumulate its wall time."""
+
+    def __init__(self) -> None:
+        self.total = 0.0
+        self.calls = 0
+        self._orig = p.stepSimulation
+
+    def __enter__(self) -> _StepTimer:
+        orig = self._orig
+        clock = time.perf_counter
+
+        def timed(*args: Any, **kwargs: Any) -> Any:
+            t0 = clock()
+            out = orig(*args, **kwargs)
+            self.total += clock() - t0
+            self.calls += 1
+            return out
+
+        p.stepSimulation = timed
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        p.stepSimulation = self._orig
+
+
+def _phase_of(info: dict[str, Any], capture_m: float) -> str:
+    rel = info.get("part_tip_rel_hole_m")
+    if rel is None or not info["contact"]:
+        return "free"
+    if rel[2] < -0.5e-3:
+        return "insertion"
+    if np.hypot(rel[0], rel[1]) > capture_m:
+        return "sliding"
+    return "transition"
+
+
+def bench(task: Task, seeds: int = 5, seed: int = 0) -> dict[str, Any]:
+    """Run ``seeds`` oracle episodes and time each phase (see the module docstring)."""
+    env = InsertionEnv(task)
+    policy = OraclePolicy(task)
+    sim_dt = task.dt * task.ticks_per_action
+    phases: dict[str, dict[str, float]] = {
+        k: {"wall": 0.0, "sim": 0.0, "physics": 0.0} for k in ("free", "sliding", "insertion", "transition")
+    }
+    episode_rtf: list[float] = []
+    totals = {"wall": 0.0, "physics": 0.0, "ticks": 0}
+    try:
+        with _StepTimer() as timer:
+            for i in range(seeds):
+                obs, info = env.reset(seed=seed + i)
+                policy.reset(np.random.default_rng(i))
+                ep_wall = 0.0
+                done = False
+                while not done:
+                    phase = _phase_of(info, 1e-3)
+                    a = policy.act(obs, info)
+                    phys0 = timer.total
+                    t0 = time.perf_counter()
+                    obs, _, done, _, info = env.step(a)
+                    dt_wall = time.perf_counter() - t0
+                    ep_wall += dt_wall
+                    ph = phases[phase]
+                    ph["wall"] += dt_wall
+                    ph["sim"] += sim_dt
+                    ph["physics"] += timer.total - phys0
+                    totals["physics"] += timer.total - phys0
+                totals["wall"] += ep_wall
+                totals["ticks"] += round(env.episode.t / task.dt)
+                episode_rtf.append(env.episode.t / ep_wall if ep_wall else float("nan"))
+            bare = _bare_step_cost(env)
+    finally:
+        env.close()
+    out: dict[str, Any] = {
+        "task": task.name,
+        "seeds": seeds,
+        "rtf_episode": statistics.median(episode_rtf),
+        "rtf_episode_all": episode_rtf,
+        "physics_share": totals["physics"] / totals["wall"] if totals["wall"] else None,
+        "us_per_tick": 1e6 * totals["wall"] / max(1, totals["ticks"]),
+        "us_physics_per_tick": 1e6 * totals["physics"] / max(1, totals["ticks"]),
+        "us_bare_step_free": bare * 1e6,
+    }
+    out["loop_over_step"] = (
+        out["us_per_tick"] / out["us_physics_per_tick"] if out["us_physics_per_tick"] else None
+    )
+    for name, ph in phases.items():
+        if ph["wall"] > 0:
+            out[f"rtf_{name}"] = ph["sim"] / ph["wall"]
+            out[f"steps_per_s_{name}"] = (ph["sim"] / task.dt) / ph["wall"]
+            out[f"physics_share_{name}"] = ph["physics"] / ph["wall"]
+    return out
+
+
+def _bare_step_cost(env: InsertionEnv, n: int = 500) -> float:
+    """Seconds per bare ``stepSimulation`` with the arm in free space (no control, no contact)."""
+    ep = env.episode
+    env.reset(seed=0, options={"offset_mm": (-3.0, 3.0)})
+    client = ep.cell.client
+    t0 = time.perf_counter()
+    for _ in range(n):
+        p.stepSimulation(physicsClientId=client)
+    return (time.perf_counter() - t0) / n

@@ -1,0 +1,243 @@
+"""The stiffrl results file (HDF5): the only module that imports h5py.
+
+Layout, schema version 1 (documented in the README, "Results files")::
+
+    /                          attrs: format = "stiffrl-results", schema_version = 1, kind,
+                                      stiffrl_version, created (UTC ISO 8601), task_name,
+                                      task_yaml (the validated task, resolved), seed, policy,
+                                      plus any extra attrs of the run (JSON strings for non-scalars)
+    /summary/<field>           one entry per episode, episode order: success (bool), failure_reason
+                               (str, "" on success), steps, t_end_s, t_contact_s, t_search_end_s,
+                               t_insert_end_s, search_time_s, insert_time_s, execution_time_s (NaN
+                               where undefined), peak_force_N, peak_torque_Nm, peak_contact_force_N,
+                               max_penetration_m, switches, offset_mm (n, 2), hole_error_mm (n, 2),
+                               tilt_deg, episode_seed
+    /episodes/<i:06d>/actions  (steps,) int16 — the stiffness index chosen at each agent step
+    /episodes/<i:06d>/traces/<channel>   1 kHz traces (optional), units in each dataset's "units"
+                               attr: t [s], tip_pos [m], part_tip_pos [m], x_traj [m], x_adm [m, rad],
+                               wrench [N, Nm], contact_wrench [N, Nm], q [rad], tau [Nm], k_index
+
+Files are written whole to a temporary file in the same folder and renamed over the target, so a
+reader never sees a half-written file, and an interrupted run leaves the last complete version.
+"""
+
+from __future__ import annotations
+
+import datetime as _dt
+import json
+import os
+import tempfile
+from collections.abc import Iterable, Mapping
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import h5py
+import numpy as np
+
+FORMAT = "stiffrl-results"
+SCHEMA_VERSION = 1
+
+TRACE_UNITS = {
+    "t": "s",
+    "tip_pos": "m",
+    "part_tip_pos": "m",
+    "x_traj": "m",
+    "x_adm": "m, m, m, rad, rad, rad",
+    "wrench": "N, N, N, Nm, Nm, Nm",
+    "contact_wrench": "N, N, N, Nm, Nm, Nm",
+    "q": "rad",
+    "tau": "Nm",
+    "k_index": "action index",
+}
+
+SUMMARY_FLOAT_FIELDS = (
+    "t_end_s",
+    "t_contact_s",
+    "t_search_end_s",
+    "t_insert_end_s",
+    "search_time_s",
+    "insert_time_s",
+    "execution_time_s",
+    "peak_force_N",
+    "peak_torque_Nm",
+    "peak_contact_force_N",
+    "max_penetration_m",
+    "tilt_deg",
+)
+
+
+class ResultsFileError(ValueError):
+    """A file that is not a readable stiffrl results file; ``str()`` is the one-line reason."""
+
+
+@dataclass
+class EpisodeRecord:
+    """One episode as stored: the summary row, the actions, and optionally the traces."""
+
+    summary: dict[str, Any]
+    actions: np.ndarray
+    traces: dict[str, np.ndarray] | None = None
+
+
+@dataclass
+class Results:
+    """A whole results file in memory."""
+
+    attrs: dict[str, Any]
+    episodes: list[EpisodeRecord] = field(default_factory=list)
+
+    def summary_table(self) -> dict[str, np.ndarray]:
+        """The /summary columns."""
+        return _summary_columns(self.episodes)
+
+
+def _nan(v: Any) -> float:
+    return float("nan") if v is None else float(v)
+
+
+def _summary_columns(episodes: list[EpisodeRecord]) -> dict[str, np.ndarray]:
+    rows = [e.summary for e in episodes]
+    cols: dict[str, np.ndarray] = {
+        "success": np.array([bool(r["success"]) for r in rows], dtype=bool),
+        "failure_reason": np.array([r.get("failure_reason") or "" for r in rows], dtype=object),
+        "steps": np.array([int(r["steps"]) for r in rows], dtype=np.int32),
+        "switches": np.array([int(r.get("switches", 0)) for r in rows], dtype=np.int32),
+        "episode_seed": np.array([int(r.get("episode_seed", 0)) for r in rows], dtype=np.int64),
+        "offset_mm": np.array([r.get("offset_mm", (np.nan, np.nan)) for r in rows], dtype=float).reshape(
+            -1, 2
+        ),
+        "hole_error_mm": np.array(
+            [r.get("hole_error_mm", (np.nan, np.nan)) for r in rows], dtype=float
+        ).reshape(-1, 2),
+    }
+    for name in SUMMARY_FLOAT_FIELDS:
+        cols[name] = np.array([_nan(r.get(name)) for r in rows], dtype=float)
+    return cols
+
+
+def _attr_value(v: Any) -> Any:
+    if isinstance(v, str | int | float | bool | np.integer | np.floating):
+        return v
+    return json.dumps(v)
+
+
+def write_results(path: str | Path, results: Results, traces: bool = True) -> None:
+    """Write ``results`` to ``path`` atomically (temp file + rename).
+
+    Args:
+        path: the target file.
+        results: attributes and episodes.
+        traces: store the 1 kHz traces of episodes that have them.
+    """
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
+    os.close(fd)
+    try:
+        with h5py.File(tmp, "w") as f:
+            f.attrs["format"] = FORMAT
+            f.attrs["schema_version"] = SCHEMA_VERSION
+            f.attrs.setdefault("created", _dt.datetime.now(_dt.UTC).isoformat(timespec="seconds"))
+            for k, v in results.attrs.items():
+                f.attrs[k] = _attr_value(v)
+            f.attrs["n_episodes"] = len(results.episodes)
+            summ = f.create_group("summary")
+            for name, col in _summary_columns(results.episodes).items():
+                if col.dtype == object:
+                    summ.create_dataset(name, data=col.astype(str).astype(object), dtype=h5py.string_dtype())
+                else:
+                    summ.create_dataset(name, data=col)
+            eps = f.create_group("episodes")
+            for i, ep in enumerate(results.episodes):
+                g = eps.create_group(f"{i:06d}")
+                g.create_dataset("actions", data=np.asarray(ep.actions, dtype=np.int16))
+                if traces and ep.traces is not None:
+                    tg = g.create_group("traces")
+                    for name, arr in ep.traces.items():
+                        ds = tg.create_dataset(name, data=arr, compression="lzf" if arr.size > 1024 else None)
+                        ds.attrs["units"] = TRACE_UNITS.get(name, "")
+        os.replace(tmp, path)
+    except BaseException:
+        Path(tmp).unlink(missing_ok=True)
+        raise
+
+
+def _check(f: h5py.File, path: Path) -> None:
+    if f.attrs.get("format") != FORMAT:
+        raise ResultsFileError(f"{path}: not a stiffrl results file (no format attribute {FORMAT!r})")
+    version = int(f.attrs.get("schema_version", -1))
+    if version != SCHEMA_VERSION:
+        raise ResultsFileError(
+            f"{path}: results schema version {version}, this stiffrl reads version {SCHEMA_VERSION}"
+        )
+
+
+def _open(path: Path) -> h5py.File:
+    if not path.exists():
+        raise ResultsFileError(f"{path}: no such file")
+    try:
+        return h5py.File(path, "r")
+    except OSError:
+        raise ResultsFileError(f"{path}: not an HDF5 file (is it a stiffrl results file?)") from None
+
+
+def read_attrs(path: str | Path) -> dict[str, Any]:
+    """The root attributes of a results file (checked)."""
+    path = Path(path)
+    with _open(path) as f:
+        _check(f, path)
+        return {k: (v.decode() if isinstance(v, bytes) else v) for k, v in f.attrs.items()}
+
+
+def read_summary(path: str | Path) -> dict[str, np.ndarray]:
+    """The /summary columns of a results file (checked)."""
+    path = Path(path)
+    with _open(path) as f:
+        _check(f, path)
+        out = {}
+        for name, ds in f["summary"].items():
+            arr = ds[()]
+            if arr.dtype == object:
+                arr = np.array([v.decode() if isinstance(v, bytes) else v for v in arr], dtype=object)
+            out[name] = arr
+        return out
+
+
+def read_results(path: str | Path, traces: bool = True) -> Results:
+    """A whole results file (checked); the inverse of :func:`write_results`."""
+    path = Path(path)
+    summary = read_summary(path)
+    attrs = read_attrs(path)
+    with _open(path) as f:
+        episodes = []
+        n = int(f.attrs["n_episodes"])
+        for i in range(n):
+            g = f["episodes"][f"{i:06d}"]
+            row = {
+                k: (v[i].tolist() if np.ndim(v[i]) else v[i].item() if hasattr(v[i], "item") else v[i])
+                for k, v in summary.items()
+            }
+            row["failure_reason"] = row["failure_reason"] or None
+            tr = None
+            if traces and "traces" in g:
+                tr = {k: ds[()] for k, ds in g["traces"].items()}
+            episodes.append(EpisodeRecord(row, g["actions"][()], tr))
+    return Results(attrs, episodes)
+
+
+def episode_record(
+    summary: Mapping[str, Any], actions: Iterable[int], traces: dict[str, np.ndarray] | None
+) -> EpisodeRecord:
+    """Build a record from an episode summary dict (keys as :class:`EpisodeSummary.as_dict`)."""
+    s = dict(summary)
+    rename = {
+        "t_end": "t_end_s",
+        "t_contact": "t_contact_s",
+        "t_search_end": "t_search_end_s",
+        "t_insert_end": "t_insert_end_s",
+    }
+    for old, new in rename.items():
+        if old in s:
+            s[new] = s.pop(old)
+    return EpisodeRecord(s, np.asarray(list(actions), dtype=np.int16), traces)

@@ -1,0 +1,213 @@
+"""The assembly cell: the simulator behind named accessors (dm_control's Physics, for stiffrl).
+
+An :class:`AssemblyCell` owns one pybullet client with the xArm6, the fixed hole block and the held
+part on its compliant grasp. Everything it returns is SI in the world frame; the simulator's own
+units (millimetres by default) never leave ``stiffrl.sim``. The episode loop in
+``stiffrl.envs.episode`` reads and drives the cell only through these methods.
+
+Each :meth:`reset` rebuilds the world from scratch (``resetSimulation``), so an episode never
+inherits contact caches or solver warm starts from the one before: the same options give the
+same trajectory whatever ran earlier in the process.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pybullet as p
+
+from stiffrl.config import GearGeometry, PhysicsConfig, Task, TaskError
+from stiffrl.control.kinematics import SerialChain, matrix_to_quat, rot_x
+from stiffrl.sim import contact as contact_mod
+from stiffrl.sim import scene, world
+from stiffrl.sim.grasp import CompliantGrasp, GraspParams
+from stiffrl.sim.robot import HOME_Q, ToolSpec, XArm6
+from stiffrl.sim.units import Units
+
+#: Rotation of the part's frame (tip origin, z toward the grasp) in the tool frame (z out of the
+#: flange, toward the part): the part's axis points back at the flange.
+PART_IN_TOOL = rot_x(math.pi)
+
+
+def physics_settings(cfg: PhysicsConfig) -> world.PhysicsSettings:
+    """The simulator settings a task's ``physics`` section asks for (unset: measured defaults)."""
+    given = {
+        "num_solver_iterations": cfg.solver_iterations,
+        "contact_erp": cfg.contact_erp,
+        "contact_slop_m": cfg.contact_slop_m,
+        "contact_breaking_threshold": cfg.contact_breaking_threshold,
+        "collision_margin_m": cfg.collision_margin_m,
+    }
+    return world.PhysicsSettings(
+        units=Units(1000.0 if cfg.length_unit == "mm" else 1.0),
+        num_sub_steps=cfg.substeps - 1,
+        **{k: v for k, v in given.items() if v is not None},
+    )
+
+
+class AssemblyCell:
+    """The xArm6, the hole block and the grasped peg, for one task.
+
+    Args:
+        task: the validated task (only its geometry, physics, robot and grasp sections are used).
+
+    Raises:
+        TaskError: for a geometry this cell cannot build.
+    """
+
+    def __init__(self, task: Task) -> None:
+        geo = task.geometry
+        if isinstance(geo, GearGeometry):
+            raise TaskError(f"task {task.name!r}: geometry.kind 'gear': the gear cell is not built yet")
+        self.task = task
+        self.settings = physics_settings(task.physics)
+        self.units = self.settings.units
+        self.peg_geometry = scene.PegGeometry(
+            geo.peg_diameter_mm * 1e-3, geo.peg_length_mm * 1e-3, geo.peg_tip_chamfer_mm * 1e-3
+        )
+        self.peg_mass = geo.peg_mass_kg
+        self.peg_inertia = self.peg_geometry.inertia_diagonal_kg_m2(geo.peg_mass_kg)
+        self.nominal_hole_top = np.asarray(geo.hole_position_m, dtype=float)
+        self.depth_limit_m = geo.hole_depth_mm * 1e-3
+        self.tool = ToolSpec(tcp_xyz=(0.0, 0.0, task.robot.tool_offset_mm * 1e-3))
+        self.home_q = np.asarray(HOME_Q, dtype=float)
+        self.client = world.connect(self.settings)
+        self._build_robot()
+        self.chain: SerialChain = self.robot.chain
+        self._q = np.zeros(6)
+        self._qd = np.zeros(6)
+        self.hole_top = self.nominal_hole_top.copy()
+        self.grasp: CompliantGrasp | None = None
+        self.peg = -1
+        self.hole = -1
+        # the part's COM in the tool frame at rest (the tip is at the TCP)
+        self.com_from_tip = self.peg_geometry.com_from_tip_m  # an integral: compute once
+        com_in_part = np.array([0.0, 0.0, self.com_from_tip])
+        self.com_in_tool = np.asarray(self.tool.tcp_xyz) + PART_IN_TOOL @ com_in_part
+
+    def _build_robot(self) -> None:
+        self.robot = XArm6(self.client, self.units, self.tool, self.task.robot.base_position_m)
+
+    # ------------------------------------------------------------------------------------- reset
+    def reset(self, q0: np.ndarray, hole_top: np.ndarray) -> None:
+        """Rebuild the world: arm at ``q0`` (rad), hole top centre at ``hole_top`` (m), part at rest.
+
+        The part starts in its grasp, displaced by its static sag m·g/k so the grasp starts near
+        equilibrium.
+        """
+        c = self.client
+        p.resetSimulation(physicsClientId=c)
+        world.apply_settings(c, self.settings)
+        self.robot.reload()
+        geo = self.task.geometry
+        s = self.settings
+        self.hole_top = np.asarray(hole_top, dtype=float)
+        self.hole = scene.build_hole(
+            c,
+            self.units,
+            hole_diameter_m=geo.hole_diam_m,
+            depth_m=geo.hole_depth_mm * 1e-3,
+            wall_m=geo.hole_wall_mm * 1e-3,
+            n_sides=geo.hole_sides,
+            position_m=self.hole_top,
+            friction=geo.friction,
+            edge_chamfer_m=geo.hole_edge_chamfer_mm * 1e-3,
+            collision_margin_m=s.collision_margin_m,
+        )
+        self.robot.reset_joints(q0)
+        tip, rot, _ = self.chain.forward_jacobian(q0)
+        part_rot = rot @ PART_IN_TOOL
+        grasp = self.task.grasp
+        sag = np.array([0.0, 0.0, -self.peg_mass * 9.81 / grasp.translational_stiffness_N_per_m])
+        self.peg = scene.build_peg(
+            c,
+            self.units,
+            diameter_m=self.peg_geometry.diameter_m,
+            length_m=self.peg_geometry.length_m,
+            tip_chamfer_m=self.peg_geometry.tip_chamfer_m,
+            mass_kg=self.peg_mass,
+            friction=geo.friction,
+            position_m=tip + sag,
+            orientation_xyzw=matrix_to_quat(part_rot).tolist(),
+            collision_margin_m=s.collision_margin_m,
+        )
+        if grasp.kind == "rigid":
+            raise TaskError("grasp.kind 'rigid' is not supported by the arm cell (use 'compliant')")
+        self.grasp = CompliantGrasp(
+            c,
+            self.units,
+            self.robot.body_id,
+            self.robot.tool_link_index,
+            self.peg,
+            GraspParams(
+                grasp.translational_stiffness_N_per_m,
+                grasp.translational_damping_ratio,
+                grasp.tilt_stiffness_Nm_per_rad,
+                grasp.tilt_damping_ratio,
+                grasp.torsion_stiffness_Nm_per_rad,
+                grasp.torsion_damping_ratio,
+            ),
+            self.peg_mass,
+            self.peg_inertia,
+            self.com_in_tool,
+            PART_IN_TOOL,
+        )
+        if self.grasp.stability_dt_limit_s <= 1.5 * self.task.dt:
+            raise TaskError(
+                f"grasp: the explicit grasp spring is unstable at {self.task.dt * 1e3:g} ms "
+                f"(limit {self.grasp.stability_dt_limit_s * 1e3:.2f} ms): lower its stiffness"
+            )
+
+    # -------------------------------------------------------------------------------------- I/O
+    def read_joints(self) -> tuple[np.ndarray, np.ndarray]:
+        """Joint angles (rad) and velocities (rad/s); arrays the cell owns and overwrites."""
+        self.robot.read_joints(self._q, self._qd)
+        return self._q, self._qd
+
+    def step(self, tau: np.ndarray) -> None:
+        """Apply joint torques (Nm) and the grasp wrench, advance one controller period."""
+        self.robot.apply_torques(tau)
+        assert self.grasp is not None
+        self.grasp.apply()
+        p.stepSimulation(physicsClientId=self.client)
+
+    @property
+    def grasp_wrench(self) -> np.ndarray:
+        """The grasp's wrench on the part at the last step (N, Nm about :attr:`grasp_point`)."""
+        assert self.grasp is not None
+        return self.grasp.wrench
+
+    @property
+    def grasp_point(self) -> np.ndarray:
+        """Where :attr:`grasp_wrench` acts (m, world)."""
+        assert self.grasp is not None
+        return self.grasp.point
+
+    def part_tip(self) -> np.ndarray:
+        """True position of the part's tip (m, world), from the part body itself."""
+        pos, _ = scene.get_tip_pose(self.client, self.peg, self.com_from_tip, self.units)
+        return pos
+
+    def contact_wrench(self, about: np.ndarray) -> tuple[np.ndarray, int, float]:
+        """True contact wrench of the environment on the part about ``about`` (N, Nm), the number
+        of contact points and the deepest reported penetration (m)."""
+        return contact_mod.contact_wrench(self.client, self.peg, self.hole, about, self.units)
+
+    def mass_matrix(self, q: np.ndarray) -> np.ndarray:
+        """Joint-space mass matrix of the arm (kg·m²)."""
+        return self.robot.mass_matrix(q)
+
+    def holding_torques(self, q: np.ndarray) -> np.ndarray:
+        """Joint torques (Nm) that hold the arm and the grasped part at rest at ``q``."""
+        tau = self.robot.gravity_torques(q)
+        _, tool_rot, jac = self.robot.tool_chain.forward_jacobian(q)
+        lever = tool_rot @ self.com_in_tool  # tool origin → part COM
+        weight = np.array([0.0, 0.0, -self.peg_mass * 9.81])
+        wrench = np.concatenate([weight, np.cross(lever, weight)])
+        return tau - jac.T @ wrench
+
+    def close(self) -> None:
+        """Disconnect the simulator (and the robot's private dynamics client)."""
+        self.robot.close()
+        world.disconnect(self.client)

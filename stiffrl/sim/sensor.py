@@ -1,0 +1,87 @@
+"""The wrist force/torque sensor between flange and gripper (pure numpy, no simulator calls).
+
+The raw signal is the grasp's spring-damper wrench on the part (what the sensor transmits). The
+reading is the estimate of the wrench the *environment* exerts on the part, at the part's tip, in the
+world frame (DESIGN §4; a supporting surface gives +f_z):
+
+    W_env ≈ −(W_grasp − W_tare), moment moved from the grasp point P to the tip: τ_tip = τ_P + (P − tip) × f
+
+The tare (mean raw wrench over the last ``tare_s`` of settling) removes the part's weight. Optional
+Gaussian noise, a constant bias and a first-order low-pass model a real sensor; all come from the task.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+
+class WristSensor:
+    """Tared, optionally noisy and filtered F/T reading at the tip, SI, world frame.
+
+    :param dt: sample period (s).
+    :param force_noise: standard deviation of the force noise per axis (N).
+    :param torque_noise: standard deviation of the torque noise per axis (Nm).
+    :param bias: constant offset added to the reading (6,) (N, Nm).
+    :param lowpass_hz: first-order low-pass cutoff (Hz), or None for none.
+    :param rng: random generator for the noise (the episode's, for reproducibility).
+    """
+
+    def __init__(
+        self,
+        dt: float,
+        force_noise: float = 0.0,
+        torque_noise: float = 0.0,
+        bias: np.ndarray | None = None,
+        lowpass_hz: float | None = None,
+        rng: np.random.Generator | None = None,
+    ) -> None:
+        self.dt = dt
+        self.sigma = np.array([force_noise] * 3 + [torque_noise] * 3)
+        self.noisy = bool(np.any(self.sigma > 0))
+        self.bias = np.zeros(6) if bias is None else np.asarray(bias, dtype=float)
+        self.alpha = None if lowpass_hz is None else 1.0 - math.exp(-2.0 * math.pi * lowpass_hz * dt)
+        self.rng = rng if rng is not None else np.random.default_rng(0)
+        self.tare_value = np.zeros(6)
+        self._tare_sum = np.zeros(6)
+        self._tare_n = 0
+        self.reading = np.zeros(6)
+        self._filtered: np.ndarray | None = None
+
+    def accumulate_tare(self, raw_grasp_wrench: np.ndarray) -> None:
+        """Add one raw sample to the tare average (during settling)."""
+        self._tare_sum += raw_grasp_wrench
+        self._tare_n += 1
+
+    def finish_tare(self) -> None:
+        """Fix the tare to the mean of the accumulated samples."""
+        if self._tare_n:
+            self.tare_value = self._tare_sum / self._tare_n
+
+    def read(self, raw_grasp_wrench: np.ndarray, grasp_point: np.ndarray, tip: np.ndarray) -> np.ndarray:
+        """The reading for one sample (6,), at ``tip``; returns an array the sensor owns.
+
+        Args:
+            raw_grasp_wrench: the grasp's wrench on the part (force N, torque Nm about ``grasp_point``).
+            grasp_point: the point the raw wrench is about (m, world).
+            tip: where the reading is expressed (m, world).
+        """
+        w = self.reading
+        f = self.tare_value[:3] - raw_grasp_wrench[:3]
+        t = self.tare_value[3:] - raw_grasp_wrench[3:]
+        dx, dy, dz = grasp_point[0] - tip[0], grasp_point[1] - tip[1], grasp_point[2] - tip[2]
+        w[0], w[1], w[2] = f[0], f[1], f[2]
+        w[3] = t[0] + dy * f[2] - dz * f[1]
+        w[4] = t[1] + dz * f[0] - dx * f[2]
+        w[5] = t[2] + dx * f[1] - dy * f[0]
+        w += self.bias
+        if self.noisy:
+            w += self.sigma * self.rng.standard_normal(6)
+        if self.alpha is not None:
+            if self._filtered is None:
+                self._filtered = w.copy()
+            else:
+                self._filtered += self.alpha * (w - self._filtered)
+            w[:] = self._filtered
+        return w
