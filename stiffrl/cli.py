@@ -274,7 +274,9 @@ def _reset_options(offset_mm: tuple[float, float] | None, tilt_deg: float | None
 @user_errors
 def rollout(
     task: TaskArg,
-    policy: Annotated[str, typer.Option(help="oracle, random or fixed:NAME.")] = "oracle",
+    policy: Annotated[
+        str, typer.Option(help="oracle, random, fixed:NAME, or a policy file (RUN_DIR/best.pt).")
+    ] = "oracle",
     episodes: Annotated[int, typer.Option(min=1, help="Number of episodes.")] = 1,
     seed: Annotated[int, typer.Option(help="Run seed; episode i is seeded from (seed, i).")] = 0,
     out: Annotated[Path | None, typer.Option(help="Results file (HDF5), written atomically.")] = None,
@@ -339,6 +341,142 @@ def bench_cmd(
         f"stepSimulation (loop / step = {res['loop_over_step']:.2f}); bare stepSimulation in free "
         f"space {res['us_bare_step_free']:.1f} µs"
     )
+
+
+@app.command()
+@user_errors
+def train(
+    task: Annotated[Path | None, typer.Argument(help="Task file (YAML); omit with --resume.")] = None,
+    episodes: Annotated[int, typer.Option(min=1, help="Total training episodes of the run.")] = 300,
+    seed: Annotated[int | None, typer.Option(help="Run seed (default: the task's seed).")] = None,
+    out: Annotated[Path, typer.Option(help="Folder that receives the run folder.")] = Path("runs"),
+    resume: Annotated[
+        Path | None, typer.Option(help="Continue this run folder (same result as uninterrupted).")
+    ] = None,
+    device: Annotated[str, typer.Option(help="torch device: cpu (default, reproducible) or cuda.")] = "cpu",
+    record_steps: Annotated[bool, typer.Option(help="Log every step's action and reward too.")] = False,
+) -> None:
+    """Train the DQN on a task; checkpoints, best greedy policy and an HDF5 log in a run folder."""
+    import torch
+
+    from stiffrl.agents.dqn import PolicyFileError
+    from stiffrl.config import task_from_yaml_text
+    from stiffrl.envs.insertion import InsertionEnv
+    from stiffrl.experiments import train as tr
+    from stiffrl.io.trainlog import TrainLogError
+
+    torch.set_num_threads(1)  # one core per process: small nets are slower with more threads
+    if device not in ("cpu", "cuda") and not device.startswith("cuda:"):
+        raise UsageError(f"--device {device!r}: use cpu or cuda")
+    if device != "cpu" and not torch.cuda.is_available():
+        raise UsageError(f"--device {device}: no CUDA device is available")
+    try:
+        if resume is not None:
+            if not (resume / "latest.pt").exists():
+                raise UsageError(f"--resume {resume}: no latest.pt there (not a run folder)")
+            info = tr.run_info(resume)
+            t = task_from_yaml_text(info["meta"]["task_yaml"], str(resume / "task.yaml"))
+            run_seed, run_dir, total = int(info["seed"]), resume, int(info["episodes_target"])
+            if episodes != 300:
+                total = episodes
+        else:
+            if task is None:
+                raise UsageError("give a TASK file, or --resume RUN_DIR")
+            t = load_task(task)
+            run_seed = t.seed if seed is None else seed
+            run_dir = out / tr.run_name(t.name, run_seed)
+            total = episodes
+            run_dir.mkdir(parents=True, exist_ok=False)
+            from stiffrl.experiments.design import _atomic_write_text
+
+            _atomic_write_text(run_dir / "task.yaml", t.to_yaml())
+        meta = {
+            "task_yaml": t.to_yaml(),
+            "normalisation": "state: task.state (p_x, p_y / xy_scale_m; p_z term; f / force_scale_N; tau / torque_scale_Nm)",
+            "actions": t.stiffness.action_names,
+        }
+
+        def info_fn(info: dict[str, Any]) -> dict[str, Any]:
+            return {
+                "peak_force_N": float(info.get("peak_force_N", float("nan"))),
+                "peak_torque_Nm": float(info.get("peak_torque_Nm", float("nan"))),
+            }
+
+        with _progress() as bar:
+            tid = bar.add_task("train", total=total, status="")
+
+            def on_row(row: dict[str, Any]) -> None:
+                best = row.get("best")
+                best_s = f", best greedy {best['success_rate']:.0%}" if best else ""
+                bar.update(
+                    tid,
+                    completed=row["episode"],
+                    status=f"ε {row['epsilon']:.3f}, success(20) {row['rolling_success']:.0%}, "
+                    f"return(20) {row['rolling_return']:+.2f}{best_s}",
+                )
+
+            try:
+                result = tr.train(
+                    lambda: InsertionEnv(t),
+                    t.name,
+                    t.dqn,
+                    total,
+                    run_seed,
+                    run_dir,
+                    resume=resume is not None,
+                    progress=on_row,
+                    record_steps=record_steps,
+                    episode_info=info_fn,
+                    meta=meta,
+                    device=device,
+                )
+            except KeyboardInterrupt:
+                err_console.print(
+                    f"interrupted: checkpoint and log saved in {run_dir}; continue with --resume {run_dir}"
+                )
+                raise typer.Exit(code=130) from None
+    except (tr.TrainError, PolicyFileError, TrainLogError) as exc:
+        raise UsageError(str(exc)) from None
+    best = result.best_eval
+    console.print(f"run folder {result.run_dir}")
+    if best is not None:
+        console.print(
+            f"best greedy evaluation: {best.success_rate:.0%} success over {best.n} held-out episodes "
+            f"(after episode {best.episode}) → {result.run_dir / 'best.pt'}"
+        )
+    share_env = result.time_in_env_s / result.wall_s if result.wall_s else float("nan")
+    share_learn = result.time_in_learning_s / result.wall_s if result.wall_s else float("nan")
+    console.print(
+        f"{result.episodes_done} episodes in {result.wall_s:.0f} s "
+        f"({60 * result.episodes_done / max(result.wall_s, 1e-9):.1f} episodes/min; "
+        f"{share_env:.0%} in the simulator, {share_learn:.0%} in learning)"
+    )
+
+
+plot_app = typer.Typer(help="Draw figures from results and training logs (PNG).", no_args_is_help=True)
+app.add_typer(plot_app, name="plot")
+
+
+@plot_app.command("learning-curve")
+@user_errors
+def plot_learning_curve(
+    run_dir: Annotated[Path, typer.Argument(help="A run folder from stiffrl train.")],
+    out: Annotated[
+        Path | None, typer.Option(help="PNG to write (default RUN_DIR/learning-curve.png).")
+    ] = None,
+    window: Annotated[int, typer.Option(min=2, help="Moving-window length, episodes.")] = 20,
+) -> None:
+    """The paper's reward figure: mean return over a moving window with a 90 % confidence band."""
+    from stiffrl import plots
+    from stiffrl.io.trainlog import TrainLogError
+
+    path = run_dir / "train.h5" if run_dir.is_dir() else run_dir
+    target = out or (run_dir / "learning-curve.png" if run_dir.is_dir() else path.with_suffix(".png"))
+    try:
+        plots.learning_curve(path, target, window=window)
+    except TrainLogError as exc:
+        raise UsageError(str(exc)) from None
+    console.print(f"wrote {target}")
 
 
 if __name__ == "__main__":  # pragma: no cover

@@ -120,10 +120,12 @@ def bench(task: Task, seeds: int = 5, seed: int = 0) -> dict[str, Any]:
 
 
 def _bare_step_cost(env: InsertionEnv, n: int = 500) -> float:
-    """Seconds per bare ``stepSimulation`` with the arm in free space (no control, no contact)."""
+    """Seconds per bare ``stepSimulation`` of the arm alone (peg and hole removed, no control)."""
     ep = env.episode
     env.reset(seed=0, options={"offset_mm": (-3.0, 3.0)})
     client = ep.cell.client
+    p.removeBody(ep.cell.peg, physicsClientId=client)
+    p.removeBody(ep.cell.hole, physicsClientId=client)
     t0 = time.perf_counter()
     for _ in range(n):
         p.stepSimulation(physicsClientId=client)

@@ -43,7 +43,18 @@ def make_jobs(seed: int, n: int, options: dict[str, Any] | None = None, start: i
 
 
 def make_policy(task: Task, spec: str) -> Policy:
-    """A policy from its spec: ``oracle``, ``random``, ``fixed:NAME``."""
+    """A policy from its spec: ``oracle``, ``random``, ``fixed:NAME`` or a policy file (``*.pt``).
+
+    A policy file is loaded without unpickling (tensors and plain values only) and checked against
+    the task's observation and action sizes.
+
+    Raises:
+        ValueError: an unknown spec, stiffness name, or a bad/mismatched policy file (one line).
+    """
+    if spec.endswith(".pt") or "/" in spec:
+        from stiffrl.agents.dqn import load_policy
+
+        return load_policy(spec, expect_obs_dim=8, expect_n_actions=task.n_actions)
     return make_baseline(task, spec)
 
 

@@ -46,10 +46,12 @@ class PhysicsSettings:
         contact_slop_m: penetration Bullet tolerates before pushing bodies apart (m).
         contact_breaking_threshold: pybullet's ``contactBreakingThreshold``, which is **not a length**:
             Bullet multiplies it by the smaller bounding radius of the two shapes (the
-            dispatcher's relative-threshold mode), so it is unit-free (1e-4 → 1.7 µm for a wall box
-            of the bore, 2.1 µm for the peg). The product is the distance at which contact points
-            are created ahead of contact (speculative contacts, where the broadphase boxes already
-            overlap) and dropped again, see ``docs/physics.md``.
+            dispatcher's relative-threshold mode), so that part is unit-free (1e-4 → 1.7 µm for a wall
+            box of the bore); but the broadphase also pads each moving body's bounding box by the raw
+            number in simulator units (1e-4: 0.1 mm in metres, 0.1 µm in millimetres). A contact point
+            exists ahead of touch only within both. pybullet's 0.02 (20 µm of padding in a millimetre
+            world) is the smallest measured value at which a box resting on a plate did not bounce;
+            1e-4 to 5e-3 left it hopping by 25–70 µm. See ``docs/physics.md``.
         restitution_velocity_threshold_m_s: impacts slower than this are inelastic (m/s).
         collision_margin_m: collision margin set on the peg and the hole (m); ``None`` keeps Bullet's
             default of 0.001 simulator units (1 mm in a metre world, 1 µm in a millimetre world).
@@ -74,7 +76,7 @@ class PhysicsSettings:
     friction_erp: float = 0.2
     global_cfm: float = 0.0
     contact_slop_m: float = 1e-8
-    contact_breaking_threshold: float = 1e-4
+    contact_breaking_threshold: float = 0.02
     restitution_velocity_threshold_m_s: float = 2e-4
     collision_margin_m: float | None = 1e-6
     enable_sat: bool = True

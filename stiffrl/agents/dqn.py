@@ -1,0 +1,634 @@
+"""Deep Q-learning (Mnih et al. 2015) as the paper uses it: an MLP, replay, a target network, ε-greedy.
+
+Generic over any Gymnasium env with a ``Discrete`` action space and a flat ``Box`` observation.
+The pieces, in the order a reader meets them in :func:`stiffrl.experiments.train.train`:
+
+* :class:`QNetwork` — obs_dim → hidden… → n_actions, ReLU (DESIGN §5: 8 → 64 → 64 → M).
+* :class:`ReplayBuffer` — preallocated numpy arrays; uniform sampling with replacement.
+* :class:`DQNAgent` — online + target networks, Adam, Huber loss, gradient-norm clipping, target
+  sync every ``target_sync_steps`` gradient steps, ε ← β·ε per *episode* (the paper's rule, floored
+  at ``epsilon_min``), one gradient step every ``train_every_steps`` env steps once more than
+  ``learning_starts`` env steps were taken.
+* The *policy file* (:func:`save_policy`, :func:`load_policy`): the greedy network's tensors plus
+  plain metadata, read with ``torch.load(weights_only=True)`` because a policy file is untrusted
+  input.
+
+Determinism: every random number comes from the agent's own generators — a numpy ``Generator`` for
+ε-greedy and replay sampling, a ``torch.Generator`` for the weight initialisation — both derived
+from ``seed`` through one ``numpy.random.SeedSequence``. The global numpy and torch RNGs are never
+read or advanced, so the same seed gives bit-identical results on the CPU whatever else the
+process does. (CUDA kernels are not guaranteed deterministic.)
+"""
+
+from __future__ import annotations
+
+import copy
+import json
+import math
+import os
+import tempfile
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import torch
+import torch.nn.functional as F
+from torch import nn
+
+from stiffrl import __version__
+from stiffrl.config import DQNConfig
+
+POLICY_FORMAT = "stiffrl-policy"
+POLICY_VERSION = 1
+AGENT_STATE_FORMAT = "stiffrl-dqn-state"
+AGENT_STATE_VERSION = 1
+
+
+class PolicyFileError(ValueError):
+    """A policy file that cannot be used; ``str()`` is the one line shown to the user."""
+
+
+# --------------------------------------------------------------------------------------------------
+# network
+# --------------------------------------------------------------------------------------------------
+class QNetwork(nn.Module):
+    """MLP Q-function: obs_dim → hidden[0] → … → n_actions, ReLU between layers, linear output.
+
+    :param obs_dim: length of the (flat) observation.
+    :param n_actions: number of discrete actions (outputs).
+    :param hidden: widths of the hidden layers.
+    :param generator: initialise the weights from this generator (PyTorch's default ``nn.Linear``
+        scheme: Kaiming-uniform weights, uniform ±1/√fan_in biases); ``None`` leaves them
+        uninitialised (the caller loads a state dict).
+    """
+
+    def __init__(
+        self,
+        obs_dim: int,
+        n_actions: int,
+        hidden: Sequence[int] = (64, 64),
+        generator: torch.Generator | None = None,
+    ) -> None:
+        super().__init__()
+        self.obs_dim = int(obs_dim)
+        self.n_actions = int(n_actions)
+        self.hidden = [int(h) for h in hidden]
+        layers: list[nn.Module] = []
+        width = self.obs_dim
+        for h in [*self.hidden, self.n_actions]:
+            # skip_init: build without touching the global torch RNG; we initialise below.
+            layers.append(torch.nn.utils.skip_init(nn.Linear, width, h))
+            layers.append(nn.ReLU())
+            width = h
+        self.net = nn.Sequential(*layers[:-1])  # no ReLU after the output layer
+        if generator is not None:
+            self.reset_parameters(generator)
+        else:
+            for p in self.parameters():  # defined values, never uninitialised memory
+                nn.init.zeros_(p)
+
+    def reset_parameters(self, generator: torch.Generator) -> None:
+        """Re-initialise every layer from ``generator`` (same scheme as ``nn.Linear``)."""
+        with torch.no_grad():
+            for m in self.net:
+                if isinstance(m, nn.Linear):
+                    nn.init.kaiming_uniform_(m.weight, a=math.sqrt(5), generator=generator)
+                    bound = 1.0 / math.sqrt(m.in_features)
+                    nn.init.uniform_(m.bias, -bound, bound, generator=generator)
+
+    def forward(self, obs: torch.Tensor) -> torch.Tensor:
+        """Q-values, shape ``(..., n_actions)``."""
+        return self.net(obs)
+
+
+# --------------------------------------------------------------------------------------------------
+# replay buffer
+# --------------------------------------------------------------------------------------------------
+@dataclass(frozen=True)
+class Batch:
+    """A sampled minibatch (numpy arrays, first axis = batch)."""
+
+    obs: np.ndarray
+    actions: np.ndarray
+    rewards: np.ndarray
+    next_obs: np.ndarray
+    terminated: np.ndarray
+
+
+class ReplayBuffer:
+    """Fixed-capacity ring buffer of transitions in preallocated numpy arrays.
+
+    ``terminated`` is stored, never ``truncated``: a time-limit truncation still bootstraps from the
+    next state (the episode ended, the MDP did not).
+
+    :meth:`mark` / :meth:`rollback` undo the transitions added since the mark, including rows that
+    overwrote old ones after the ring wrapped (those are journalled). Training uses them to save,
+    on Ctrl-C, the buffer as it stood at the end of the last complete episode.
+
+    :param capacity: number of transitions kept; the oldest is overwritten first.
+    :param obs_dim: length of the observation.
+    """
+
+    def __init__(self, capacity: int, obs_dim: int) -> None:
+        if capacity < 1:
+            raise ValueError("capacity must be ≥ 1")
+        self.capacity = int(capacity)
+        self.obs_dim = int(obs_dim)
+        self.obs = np.zeros((self.capacity, self.obs_dim), dtype=np.float32)
+        self.next_obs = np.zeros((self.capacity, self.obs_dim), dtype=np.float32)
+        self.actions = np.zeros(self.capacity, dtype=np.int64)
+        self.rewards = np.zeros(self.capacity, dtype=np.float32)
+        self.terminated = np.zeros(self.capacity, dtype=np.float32)
+        self.ptr = 0
+        self.size = 0
+        self._mark: tuple[int, int] | None = None
+        self._journal: list[tuple[int, tuple[Any, ...]]] = []
+
+    def __len__(self) -> int:
+        return self.size
+
+    def _row(self, i: int) -> tuple[Any, ...]:
+        return (
+            self.obs[i].copy(),
+            self.next_obs[i].copy(),
+            self.actions[i],
+            self.rewards[i],
+            self.terminated[i],
+        )
+
+    def add(
+        self, obs: np.ndarray, action: int, reward: float, next_obs: np.ndarray, terminated: bool
+    ) -> None:
+        """Store one transition (observations are cast to float32)."""
+        i = self.ptr
+        if self._mark is not None and self.size == self.capacity:
+            self._journal.append((i, self._row(i)))
+        self.obs[i] = obs
+        self.next_obs[i] = next_obs
+        self.actions[i] = action
+        self.rewards[i] = reward
+        self.terminated[i] = float(terminated)
+        self.ptr = (i + 1) % self.capacity
+        self.size = min(self.size + 1, self.capacity)
+
+    def sample(self, batch_size: int, rng: np.random.Generator) -> Batch:
+        """``batch_size`` transitions drawn uniformly with replacement using ``rng``.
+
+        Raises:
+            ValueError: the buffer is empty.
+        """
+        if self.size == 0:
+            raise ValueError("cannot sample from an empty replay buffer")
+        idx = rng.integers(0, self.size, size=batch_size)
+        return Batch(
+            self.obs[idx], self.actions[idx], self.rewards[idx], self.next_obs[idx], self.terminated[idx]
+        )
+
+    # -------------------------------------------------------------------------------- undo
+    def mark(self) -> None:
+        """Start a new undo point (forgets the previous one)."""
+        self._mark = (self.ptr, self.size)
+        self._journal = []
+
+    def rollback(self) -> None:
+        """Undo every :meth:`add` since the last :meth:`mark` (no-op without a mark)."""
+        if self._mark is None:
+            return
+        for i, (o, no, a, r, t) in reversed(self._journal):
+            self.obs[i], self.next_obs[i], self.actions[i], self.rewards[i], self.terminated[i] = (
+                o,
+                no,
+                a,
+                r,
+                t,
+            )
+        self.ptr, self.size = self._mark
+        self._journal = []
+
+    # ---------------------------------------------------------------------------- persistence
+    def state_dict(self) -> dict[str, Any]:
+        """A copy of the stored transitions and the ring position (tensors and ints only)."""
+        n = self.size
+
+        def t(a: np.ndarray) -> torch.Tensor:
+            return torch.from_numpy(a[:n].copy())
+
+        return {
+            "capacity": self.capacity,
+            "obs_dim": self.obs_dim,
+            "ptr": self.ptr,
+            "size": n,
+            "obs": t(self.obs),
+            "next_obs": t(self.next_obs),
+            "actions": t(self.actions),
+            "rewards": t(self.rewards),
+            "terminated": t(self.terminated),
+        }
+
+    def load_state_dict(self, state: Mapping[str, Any]) -> None:
+        """Restore :meth:`state_dict` output (same capacity and obs_dim).
+
+        Raises:
+            ValueError: the capacity or observation size differs.
+        """
+        if int(state["capacity"]) != self.capacity or int(state["obs_dim"]) != self.obs_dim:
+            raise ValueError(
+                f"replay buffer of capacity {state['capacity']} × {state['obs_dim']} cannot be loaded "
+                f"into one of {self.capacity} × {self.obs_dim}"
+            )
+        n = int(state["size"])
+        for name in ("obs", "next_obs", "actions", "rewards", "terminated"):
+            arr = getattr(self, name)
+            arr[:] = 0
+            arr[:n] = state[name].numpy()
+        self.ptr = int(state["ptr"])
+        self.size = n
+        self._mark = None
+        self._journal = []
+
+
+# --------------------------------------------------------------------------------------------------
+# agent
+# --------------------------------------------------------------------------------------------------
+class DQNAgent:
+    """DQN with a target network and ε-greedy exploration decayed per episode.
+
+    The TD target is r + γ (1 − terminated) maxₐ′ Q_target(s′, a′) (plain DQN, as the paper), the
+    loss the Huber (smooth-L1, δ = 1) loss, the optimiser Adam.
+
+    :param obs_dim: length of the flat observation.
+    :param n_actions: size of the ``Discrete`` action space.
+    :param cfg: hyperparameters (DESIGN §5 defaults).
+    :param seed: seeds the agent's numpy generator (ε-greedy, replay sampling) and its torch generator
+        (weight initialisation) through one ``SeedSequence``; must be ≥ 0.
+    :param device: torch device of the networks ("cpu"; a GPU run is not bit-reproducible).
+    """
+
+    def __init__(
+        self, obs_dim: int, n_actions: int, cfg: DQNConfig, seed: int, device: str | torch.device = "cpu"
+    ) -> None:
+        if seed < 0:
+            raise ValueError(f"seed must be ≥ 0, got {seed}")
+        self.obs_dim = int(obs_dim)
+        self.n_actions = int(n_actions)
+        self.cfg = cfg
+        self.seed = int(seed)
+        self.device = torch.device(device)
+        np_ss, torch_ss = np.random.SeedSequence(self.seed).spawn(2)
+        self.rng = np.random.default_rng(np_ss)
+        self.torch_gen = torch.Generator().manual_seed(int(torch_ss.generate_state(1, np.uint64)[0]))
+        self.q = QNetwork(self.obs_dim, self.n_actions, cfg.hidden, generator=self.torch_gen).to(self.device)
+        self.q_target = QNetwork(self.obs_dim, self.n_actions, cfg.hidden).to(self.device)
+        self.q_target.load_state_dict(self.q.state_dict())
+        self.q_target.requires_grad_(False)
+        # foreach: one fused kernel per op over all parameters (≈10 % faster per step on the CPU here).
+        self.optimizer = torch.optim.Adam(self.q.parameters(), lr=cfg.learning_rate, foreach=True)
+        self.buffer = ReplayBuffer(cfg.buffer_size, self.obs_dim)
+        self.epsilon = float(cfg.epsilon_start)
+        self.env_steps = 0
+        self.grad_steps = 0
+        self.episodes = 0
+        self._snapshot: dict[str, Any] | None = None
+
+    # ------------------------------------------------------------------------------ acting
+    def _obs_tensor(self, obs: np.ndarray) -> torch.Tensor:
+        return torch.as_tensor(np.asarray(obs, dtype=np.float32), device=self.device)
+
+    def q_values(self, obs: np.ndarray) -> np.ndarray:
+        """Q(s, ·) of the online network: ``(n_actions,)`` for one observation, ``(n, n_actions)`` for n."""
+        with torch.no_grad():
+            return self.q(self._obs_tensor(obs)).cpu().numpy()
+
+    def act(self, obs: np.ndarray, greedy: bool = False) -> int:
+        """An action for ``obs``: argmax Q, or (unless ``greedy``) uniform random with probability ε.
+
+        The greedy path draws no random numbers, so evaluations never perturb the training stream.
+        """
+        if not greedy and self.rng.random() < self.epsilon:
+            return int(self.rng.integers(self.n_actions))
+        with torch.no_grad():
+            return int(torch.argmax(self.q(self._obs_tensor(obs))).item())
+
+    # ----------------------------------------------------------------------------- learning
+    def observe(
+        self, obs: np.ndarray, action: int, reward: float, next_obs: np.ndarray, terminated: bool
+    ) -> float | None:
+        """Store a transition and, when due, take one gradient step.
+
+        Args:
+            obs: observation the action was chosen on.
+            action: the action taken.
+            reward: the reward received.
+            next_obs: the observation after the step (the real final one at episode end).
+            terminated: the MDP ended (no bootstrapping); pass False on a time-limit truncation.
+
+        Returns:
+            The Huber loss of the gradient step, or None when no step was taken.
+        """
+        self.buffer.add(obs, action, reward, next_obs, terminated)
+        self.env_steps += 1
+        cfg = self.cfg
+        if (
+            self.env_steps > cfg.learning_starts
+            and self.env_steps % cfg.train_every_steps == 0
+            and self.buffer.size >= min(cfg.batch_size, self.buffer.capacity)
+        ):
+            return self.learn()
+        return None
+
+    def learn(self) -> float:
+        """One gradient step on a replay minibatch; syncs the target every ``target_sync_steps``."""
+        cfg = self.cfg
+        b = self.buffer.sample(cfg.batch_size, self.rng)
+        dev = self.device
+        obs = torch.from_numpy(b.obs).to(dev)
+        next_obs = torch.from_numpy(b.next_obs).to(dev)
+        actions = torch.from_numpy(b.actions).to(dev)
+        rewards = torch.from_numpy(b.rewards).to(dev)
+        term = torch.from_numpy(b.terminated).to(dev)
+        with torch.no_grad():
+            target = rewards + cfg.gamma * (1.0 - term) * self.q_target(next_obs).max(dim=1).values
+        q = self.q(obs).gather(1, actions.unsqueeze(1)).squeeze(1)
+        loss = F.smooth_l1_loss(q, target)
+        self.optimizer.zero_grad(set_to_none=True)
+        loss.backward()
+        if cfg.grad_clip is not None:
+            nn.utils.clip_grad_norm_(self.q.parameters(), cfg.grad_clip)
+        self.optimizer.step()
+        self.grad_steps += 1
+        if self.grad_steps % cfg.target_sync_steps == 0:
+            self.q_target.load_state_dict(self.q.state_dict())
+        return float(loss.item())
+
+    def end_episode(self) -> None:
+        """Count the episode and decay ε ← max(ε_min, β·ε) (the paper decays per episode)."""
+        self.episodes += 1
+        self.epsilon = max(self.cfg.epsilon_min, self.cfg.epsilon_decay * self.epsilon)
+
+    # ------------------------------------------------------------------------- persistence
+    def state_dict(self, include_buffer: bool = True) -> dict[str, Any]:
+        """Everything an exact resume needs, as copies: tensors, ints, floats, strings, lists.
+
+        Loadable with ``torch.load(weights_only=True)``. The numpy generator's state is a JSON
+        string (PCG64's 128-bit integers are not plain tensors).
+        """
+        return {
+            "format": AGENT_STATE_FORMAT,
+            "version": AGENT_STATE_VERSION,
+            "obs_dim": self.obs_dim,
+            "n_actions": self.n_actions,
+            "seed": self.seed,
+            "config": self.cfg.model_dump(mode="json"),
+            "q": {k: v.detach().cpu().clone() for k, v in self.q.state_dict().items()},
+            "q_target": {k: v.detach().cpu().clone() for k, v in self.q_target.state_dict().items()},
+            "optimizer": _cpu_copy(self.optimizer.state_dict()),
+            "buffer": self.buffer.state_dict() if include_buffer else None,
+            "epsilon": self.epsilon,
+            "env_steps": self.env_steps,
+            "grad_steps": self.grad_steps,
+            "episodes": self.episodes,
+            "np_rng": json.dumps(self.rng.bit_generator.state),
+            "torch_rng": self.torch_gen.get_state(),
+        }
+
+    def load_state_dict(self, state: Mapping[str, Any]) -> None:
+        """Restore :meth:`state_dict` output; the agent then continues bit-identically.
+
+        Raises:
+            ValueError: the state is of another format, observation/action size or configuration.
+        """
+        if state.get("format") != AGENT_STATE_FORMAT or state.get("version") != AGENT_STATE_VERSION:
+            raise ValueError("not a stiffrl DQN agent state (or of another version)")
+        if int(state["obs_dim"]) != self.obs_dim or int(state["n_actions"]) != self.n_actions:
+            raise ValueError(
+                f"agent state has {state['obs_dim']} observations and {state['n_actions']} actions, "
+                f"this agent {self.obs_dim} and {self.n_actions}"
+            )
+        diff = config_diff(state["config"], self.cfg.model_dump(mode="json"))
+        if diff:
+            raise ValueError(f"agent state was trained with another DQN configuration ({diff})")
+        self.q.load_state_dict(state["q"])
+        self.q_target.load_state_dict(state["q_target"])
+        self.optimizer.load_state_dict(copy.deepcopy(state["optimizer"]))
+        if state["buffer"] is not None:
+            self.buffer.load_state_dict(state["buffer"])
+        self.seed = int(state["seed"])
+        self.epsilon = float(state["epsilon"])
+        self.env_steps = int(state["env_steps"])
+        self.grad_steps = int(state["grad_steps"])
+        self.episodes = int(state["episodes"])
+        self.rng.bit_generator.state = json.loads(state["np_rng"])
+        self.torch_gen.set_state(state["torch_rng"])
+
+    def snapshot(self) -> None:
+        """Remember the current state in memory (cheap: no buffer copy, the buffer journals instead)."""
+        self._snapshot = self.state_dict(include_buffer=False)
+        self.buffer.mark()
+
+    def restore_snapshot(self) -> None:
+        """Return to the last :meth:`snapshot` (networks, optimiser, ε, counters, RNGs, buffer)."""
+        if self._snapshot is None:
+            raise RuntimeError("no snapshot to restore")
+        self.buffer.rollback()
+        self.load_state_dict(self._snapshot)
+        self.buffer.mark()
+
+
+def _cpu_copy(obj: Any) -> Any:
+    """A deep copy of a (nested) optimiser state with every tensor on the CPU."""
+    if isinstance(obj, torch.Tensor):
+        return obj.detach().cpu().clone()
+    if isinstance(obj, dict):
+        return {k: _cpu_copy(v) for k, v in obj.items()}
+    if isinstance(obj, list):
+        return [_cpu_copy(v) for v in obj]
+    if isinstance(obj, tuple):
+        return tuple(_cpu_copy(v) for v in obj)
+    return copy.deepcopy(obj)
+
+
+def config_diff(a: Mapping[str, Any], b: Mapping[str, Any]) -> str:
+    """``"key: a → b, …"`` for the keys where two config dumps differ ("" when equal)."""
+    keys = sorted(set(a) | set(b))
+    return ", ".join(f"{k}: {a.get(k)!r} → {b.get(k)!r}" for k in keys if a.get(k) != b.get(k))
+
+
+# --------------------------------------------------------------------------------------------------
+# atomic torch files
+# --------------------------------------------------------------------------------------------------
+def atomic_torch_save(obj: Any, path: str | Path) -> None:
+    """``torch.save`` to a temporary file in the target's folder, then rename over the target.
+
+    A reader never sees a half-written file, and an interrupted write leaves the previous version.
+    """
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
+    os.close(fd)
+    try:
+        torch.save(obj, tmp)
+        os.replace(tmp, path)
+    except BaseException:
+        Path(tmp).unlink(missing_ok=True)
+        raise
+
+
+def safe_torch_load(path: str | Path) -> Any:
+    """``torch.load(weights_only=True)`` on the CPU: tensors and plain values only, never code.
+
+    Raises:
+        FileNotFoundError: no such file.
+        ValueError: the file is corrupt or holds anything but tensors and plain containers.
+    """
+    path = Path(path)
+    if not path.is_file():
+        raise FileNotFoundError(f"{path}: no such file")
+    try:
+        return torch.load(path, map_location="cpu", weights_only=True)
+    except Exception as exc:  # torch raises many types here (pickle, zip, EOF…); all mean "unreadable"
+        first = str(exc).strip().splitlines()[0] if str(exc).strip() else type(exc).__name__
+        raise ValueError(f"{path}: unreadable or unsafe torch file ({first[:120]})") from None
+
+
+# --------------------------------------------------------------------------------------------------
+# policy files
+# --------------------------------------------------------------------------------------------------
+_PLAIN = (str, int, float, bool, type(None))
+
+
+def _check_plain(value: Any, where: str) -> Any:
+    """Reject anything a weights-only reader could not load back (or that would need pickle)."""
+    if isinstance(value, _PLAIN):
+        return value
+    if isinstance(value, list | tuple):
+        return [_check_plain(v, f"{where}[{i}]") for i, v in enumerate(value)]
+    if isinstance(value, Mapping):
+        return {str(k): _check_plain(v, f"{where}.{k}") for k, v in value.items()}
+    raise TypeError(
+        f"policy metadata {where} is a {type(value).__name__}; use str, int, float, bool, list or dict"
+    )
+
+
+def save_policy(path: str | Path, agent: DQNAgent, meta: Mapping[str, Any] | None = None) -> None:
+    """Write the greedy policy (the online network) to ``path`` atomically.
+
+    The file is a dict of tensors and plain values: ``format`` ("stiffrl-policy"), ``version`` (1),
+    ``obs_dim``, ``n_actions``, ``hidden`` (list), ``activation`` ("relu"), ``weights`` (name →
+    tensor), ``task_name``, ``normalisation`` (a description of the observation scaling),
+    ``stiffrl_version`` and ``meta`` (everything else of ``meta``: str/int/float/bool/list/dict).
+
+    Args:
+        path: the target file (``.pt`` by convention).
+        agent: the agent whose online network is saved.
+        meta: plain metadata; ``task_name`` and ``normalisation`` are lifted to the top level.
+
+    Raises:
+        TypeError: a metadata value that is not plain.
+    """
+    meta = dict(meta or {})
+    extra = _check_plain({k: v for k, v in meta.items() if k not in ("task_name", "normalisation")}, "meta")
+    data = {
+        "format": POLICY_FORMAT,
+        "version": POLICY_VERSION,
+        "obs_dim": agent.obs_dim,
+        "n_actions": agent.n_actions,
+        "hidden": list(agent.q.hidden),
+        "activation": "relu",
+        "weights": {k: v.detach().cpu().clone() for k, v in agent.q.state_dict().items()},
+        "task_name": str(meta.get("task_name", "")),
+        "normalisation": str(meta.get("normalisation", "")),
+        "stiffrl_version": __version__,
+        "meta": extra,
+    }
+    atomic_torch_save(data, path)
+
+
+class GreedyPolicy:
+    """argmax Q of a loaded network; the :class:`stiffrl.agents.baselines.Policy` protocol.
+
+    :param net: the Q-network (moved to the CPU, evaluation only).
+    :param name: the policy's display name.
+    :param meta: the policy file's metadata (``task_name``, ``normalisation``, ``stiffrl_version``…).
+    """
+
+    def __init__(self, net: QNetwork, name: str = "dqn", meta: Mapping[str, Any] | None = None) -> None:
+        self.net = net.cpu().eval()
+        self.net.requires_grad_(False)
+        self.name = name
+        self.meta = dict(meta or {})
+        self.obs_dim = net.obs_dim
+        self.n_actions = net.n_actions
+
+    def reset(self, rng: np.random.Generator) -> None:
+        """Start an episode (the greedy policy is deterministic: ``rng`` is unused)."""
+        del rng
+
+    def q_values(self, obs: np.ndarray) -> np.ndarray:
+        """Q(s, ·) for one observation ``(n_actions,)`` or a batch ``(n, n_actions)``."""
+        with torch.no_grad():
+            return self.net(torch.as_tensor(np.asarray(obs, dtype=np.float32))).numpy()
+
+    def act(self, obs: np.ndarray, info: dict[str, Any] | None = None) -> int:
+        """argmax Q(obs, ·) (first index on ties); ``info`` is unused."""
+        del info
+        with torch.no_grad():
+            return int(torch.argmax(self.net(torch.as_tensor(np.asarray(obs, dtype=np.float32)))).item())
+
+
+def load_policy(
+    path: str | Path, expect_obs_dim: int | None = None, expect_n_actions: int | None = None
+) -> GreedyPolicy:
+    """Read a policy file written by :func:`save_policy` (tensors and plain values only).
+
+    Args:
+        path: the policy file.
+        expect_obs_dim: the task's observation length (None: not checked).
+        expect_n_actions: the task's number of actions (None: not checked).
+
+    Raises:
+        PolicyFileError: a missing, corrupt or unsafe file, another format or version, weights that
+            do not fit the declared layer sizes, or observation/action sizes other than expected;
+            the message is one line naming the file.
+    """
+    path = Path(path)
+    try:
+        data = safe_torch_load(path)
+    except FileNotFoundError:
+        raise PolicyFileError(f"{path}: no such policy file") from None
+    except ValueError:
+        raise PolicyFileError(
+            f"{path}: not a readable policy file (corrupt, or holds objects other than tensors)"
+        ) from None
+    if not isinstance(data, dict) or data.get("format") != POLICY_FORMAT:
+        raise PolicyFileError(f"{path}: not a stiffrl policy file (no format {POLICY_FORMAT!r})")
+    if data.get("version") != POLICY_VERSION:
+        raise PolicyFileError(
+            f"{path}: policy file version {data.get('version')}, this stiffrl reads version {POLICY_VERSION}"
+        )
+    try:
+        obs_dim, n_actions = int(data["obs_dim"]), int(data["n_actions"])
+        hidden = [int(h) for h in data["hidden"]]
+        if data.get("activation", "relu") != "relu":
+            raise ValueError(f"activation {data['activation']!r}")
+        net = QNetwork(obs_dim, n_actions, hidden)
+        net.load_state_dict(data["weights"], strict=True)
+    except (KeyError, TypeError, ValueError, RuntimeError) as exc:
+        reason = str(exc).strip().splitlines()[0][:120] if str(exc).strip() else type(exc).__name__
+        raise PolicyFileError(f"{path}: policy file is inconsistent ({reason})") from None
+    if (expect_obs_dim is not None and expect_obs_dim != obs_dim) or (
+        expect_n_actions is not None and expect_n_actions != n_actions
+    ):
+        raise PolicyFileError(
+            f"{path}: policy expects {obs_dim} observations and {n_actions} actions, "
+            f"task has {expect_obs_dim if expect_obs_dim is not None else obs_dim} and "
+            f"{expect_n_actions if expect_n_actions is not None else n_actions}"
+        )
+    meta = {
+        "task_name": data.get("task_name", ""),
+        "normalisation": data.get("normalisation", ""),
+        "stiffrl_version": data.get("stiffrl_version", ""),
+        **(data.get("meta") or {}),
+    }
+    return GreedyPolicy(net, name=f"dqn:{path.name}", meta=meta)

@@ -1,0 +1,596 @@
+"""Train a DQN on any Gymnasium env with a ``Discrete`` action space and a flat ``Box`` observation.
+
+:func:`train` is a CleanRL-style loop in readable sections — arguments, seeding, env, agent,
+resume, loop, evaluation, saving — that writes into ``run_dir``:
+
+* ``latest.pt`` — a training checkpoint: the full agent state (networks, optimiser, replay buffer,
+  ε, counters, both RNG states), the episode counter, the log so far, the best evaluation. Written
+  after every evaluation, at the end, and on Ctrl-C (then holding the state at the end of the last
+  *complete* episode, so ``resume=True`` replays the interrupted episode exactly).
+* ``best.pt`` — a policy file (:func:`stiffrl.agents.dqn.save_policy`) of the network with the best
+  greedy evaluation so far: highest success rate, ties broken by mean return (DESIGN §3, sixth
+  round: select checkpoints by greedy success on held-out seeds; training curves overstate it).
+* ``train.h5`` — the training log (:mod:`stiffrl.io.trainlog`), after every evaluation and at the end.
+
+All three are written atomically. Episode ``i`` (0-based) is reset with
+:func:`train_episode_seed` ``(seed, i)``; evaluations use the fixed held-out seeds
+:func:`eval_episode_seed` ``(j)`` — the same for every run and disjoint from every training seed by
+construction (the top bit) — so a resumed run sees the same episodes and runs of different seeds are
+judged on the same held-out set.
+
+Equality guarantee: ``train(N)`` equals ``train(k)`` followed by ``train(N, resume=True)`` in every
+episode row except ``wall_s``, in the network weights, optimiser and buffer — provided ``k`` is an
+evaluation point (a multiple of ``eval_every_episodes``) or the first call was interrupted; a first
+call that simply *ends* at another ``k`` adds its end-of-run evaluation row at ``k``, which the
+uninterrupted run does not have (and which may have written ``best.pt``).
+"""
+
+from __future__ import annotations
+
+import datetime as _dt
+import functools
+import math
+import re
+import time
+from collections.abc import Callable, Mapping, Sequence
+from dataclasses import asdict, dataclass
+from pathlib import Path
+from typing import Any
+
+import gymnasium as gym
+import numpy as np
+
+from stiffrl import __version__
+from stiffrl.agents.dqn import (
+    DQNAgent,
+    atomic_torch_save,
+    config_diff,
+    safe_torch_load,
+    save_policy,
+)
+from stiffrl.config import DQNConfig
+from stiffrl.io.trainlog import TrainLog
+
+CHECKPOINT_FORMAT = "stiffrl-train-checkpoint"
+CHECKPOINT_VERSION = 1
+LATEST = "latest.pt"
+BEST = "best.pt"
+LOG = "train.h5"
+ROLLING_WINDOW = 20
+"""Episodes in the rolling success rate / mean return handed to ``progress``."""
+
+_EVAL_STREAM = 0x5EED_E7A1  # entropy of the held-out evaluation stream, shared by all runs
+
+
+class TrainError(ValueError):
+    """A training run that cannot start or resume; ``str()`` is the one line shown to the user."""
+
+
+@dataclass(frozen=True)
+class EvalResult:
+    """One greedy evaluation.
+
+    Attributes:
+        episode: training episodes done when it ran.
+        success_rate: fraction of successful evaluation episodes.
+        mean_return: mean undiscounted return.
+        mean_time_s: mean execution time of the successes (simulated s; NaN when none or unknown).
+        n: evaluation episodes.
+    """
+
+    episode: int
+    success_rate: float
+    mean_return: float
+    mean_time_s: float
+    n: int
+
+
+@dataclass(frozen=True)
+class TrainResult:
+    """What :func:`train` returns.
+
+    Attributes:
+        run_dir: the run folder.
+        best_eval: the best greedy evaluation (the one ``best.pt`` holds), None if none ran.
+        episodes_done: training episodes completed (over all sessions of the run).
+        wall_s: wall-clock seconds spent in :func:`train`, summed over all sessions of the run.
+        time_in_env_s: of which in ``env.reset``/``env.step`` (training and evaluation).
+        time_in_learning_s: of which in ``agent.observe`` (buffer insert + gradient steps).
+    """
+
+    run_dir: Path
+    best_eval: EvalResult | None
+    episodes_done: int
+    wall_s: float
+    time_in_env_s: float
+    time_in_learning_s: float
+
+
+# --------------------------------------------------------------------------------------------------
+# seeds and names
+# --------------------------------------------------------------------------------------------------
+def train_episode_seed(seed: int, index: int) -> int:
+    """Reset seed of training episode ``index`` (0-based) of a run seeded ``seed``: < 2³¹."""
+    return int(np.random.SeedSequence([seed, index]).generate_state(1, np.uint32)[0]) & 0x7FFF_FFFF
+
+
+def eval_episode_seed(index: int) -> int:
+    """Reset seed of held-out evaluation episode ``index``: ≥ 2³¹, so never a training seed."""
+    return int(np.random.SeedSequence([_EVAL_STREAM, index]).generate_state(1, np.uint32)[0]) | 0x8000_0000
+
+
+def run_name(task_name: str, seed: int, when: _dt.datetime | None = None) -> str:
+    """CleanRL-style run folder name ``{task}__{seed}__{YYYYmmdd-HHMMSS}`` (local time by default).
+
+    Characters other than letters, digits, ``.``, ``_`` and ``-`` in the task name become ``-``.
+    """
+    when = when or _dt.datetime.now()
+    safe = re.sub(r"[^A-Za-z0-9._-]", "-", task_name) or "task"
+    return f"{safe}__{seed}__{when:%Y%m%d-%H%M%S}"
+
+
+# --------------------------------------------------------------------------------------------------
+# helpers of the loop
+# --------------------------------------------------------------------------------------------------
+@dataclass
+class _Clock:
+    wall: float = 0.0
+    env: float = 0.0
+    learn: float = 0.0
+
+
+def _spaces(env: gym.Env, what: str) -> tuple[int, int]:
+    act, obs = env.action_space, env.observation_space
+    if not isinstance(act, gym.spaces.Discrete) or int(act.start) != 0:
+        raise TrainError(f"DQN needs a Discrete action space starting at 0; the {what} env has {act}")
+    if not isinstance(obs, gym.spaces.Box) or len(obs.shape) != 1:
+        raise TrainError(f"DQN needs a flat Box observation space; the {what} env has {obs}")
+    return int(obs.shape[0]), int(act.n)
+
+
+def _outcome(
+    info: Mapping[str, Any], episode_info: Callable[[dict[str, Any]], dict[str, Any]] | None
+) -> tuple[bool, float, dict[str, float]]:
+    """(success, execution time in s or NaN, extra columns) from an episode's final ``info``."""
+    success = bool(info.get("success", False))
+    t_exec = info.get("execution_time_s")
+    # InsertionEnv reports the phase times, not their difference (DESIGN §4: contact → success depth).
+    if t_exec is None and info.get("t_contact") is not None and info.get("t_insert_end") is not None:
+        t_exec = float(info["t_insert_end"]) - float(info["t_contact"])
+    extra: dict[str, float] = {}
+    if episode_info is not None:
+        d = dict(episode_info(dict(info)))
+        success = bool(d.pop("success", success))
+        t_exec = d.pop("execution_time_s", t_exec)
+        extra = {str(k): math.nan if v is None else float(v) for k, v in d.items()}
+    return success, (float(t_exec) if success and t_exec is not None else math.nan), extra
+
+
+def evaluate_greedy(
+    act: Callable[[np.ndarray], int],
+    env: gym.Env,
+    seeds: Sequence[int],
+    episode_info: Callable[[dict[str, Any]], dict[str, Any]] | None = None,
+    clock: _Clock | None = None,
+) -> tuple[float, float, float]:
+    """Run one episode per seed with ``act`` (greedy); return (success rate, mean return, mean time s).
+
+    The mean time is over successes with a known execution time (NaN when there are none).
+    """
+    successes, returns, times = 0, [], []
+    for s in seeds:
+        t0 = time.perf_counter()
+        obs, info = env.reset(seed=int(s))
+        env_s = time.perf_counter() - t0
+        ret, done = 0.0, False
+        while not done:
+            a = act(obs)
+            t0 = time.perf_counter()
+            obs, r, term, trunc, info = env.step(a)
+            env_s += time.perf_counter() - t0
+            ret += float(r)
+            done = bool(term or trunc)
+        if clock is not None:
+            clock.env += env_s
+        ok, t_exec, _ = _outcome(info, episode_info)
+        successes += ok
+        returns.append(ret)
+        if ok and not math.isnan(t_exec):
+            times.append(t_exec)
+    n = len(seeds)
+    return successes / n, float(np.mean(returns)), (float(np.mean(times)) if times else math.nan)
+
+
+def _plain(value: Any) -> Any:
+    if isinstance(value, str | int | float | bool | type(None)):
+        return value
+    if isinstance(value, list | tuple):
+        return [_plain(v) for v in value]
+    if isinstance(value, Mapping):
+        return {str(k): _plain(v) for k, v in value.items()}
+    raise TrainError(f"meta values must be str, int, float, bool, list or dict, not {type(value).__name__}")
+
+
+def load_checkpoint(path: str | Path) -> dict[str, Any]:
+    """Read a ``latest.pt`` training checkpoint (weights-only: tensors and plain values).
+
+    Raises:
+        TrainError: a missing, corrupt or foreign file, or another checkpoint version.
+    """
+    path = Path(path)
+    try:
+        ck = safe_torch_load(path)
+    except FileNotFoundError:
+        raise TrainError(f"{path}: no such checkpoint") from None
+    except ValueError:
+        raise TrainError(f"{path}: not a readable training checkpoint (corrupt or unsafe)") from None
+    if not isinstance(ck, dict) or ck.get("format") != CHECKPOINT_FORMAT:
+        raise TrainError(f"{path}: not a stiffrl training checkpoint")
+    if ck.get("version") != CHECKPOINT_VERSION:
+        raise TrainError(
+            f"{path}: checkpoint version {ck.get('version')}, this stiffrl reads version {CHECKPOINT_VERSION}"
+        )
+    return ck
+
+
+def run_info(run_dir: str | Path) -> dict[str, Any]:
+    """What a CLI needs to resume a run folder: task_name, seed, config (dict), episodes_done,
+    episodes_target, eval_seeds, meta (as given to :func:`train`, e.g. ``task_yaml``), best (dict).
+
+    Raises:
+        TrainError: the folder has no readable ``latest.pt``.
+    """
+    ck = load_checkpoint(Path(run_dir) / LATEST)
+    keys = ("task_name", "seed", "config", "episodes_done", "episodes_target", "eval_seeds", "meta", "best")
+    return {k: ck[k] for k in keys}
+
+
+# --------------------------------------------------------------------------------------------------
+# the loop
+# --------------------------------------------------------------------------------------------------
+def train(
+    env_factory: Callable[[], gym.Env],
+    task_name: str,
+    cfg: DQNConfig,
+    episodes: int,
+    seed: int,
+    run_dir: str | Path,
+    eval_env_factory: Callable[[], gym.Env] | None = None,
+    eval_seeds: Sequence[int] | None = None,
+    resume: bool = False,
+    progress: Callable[[dict[str, Any]], None] | None = None,
+    record_steps: bool = False,
+    episode_info: Callable[[dict[str, Any]], dict[str, Any]] | None = None,
+    meta: Mapping[str, Any] | None = None,
+    device: str = "cpu",
+) -> TrainResult:
+    """Train a DQN for ``episodes`` episodes (in total, counting earlier sessions when resuming).
+
+    Args:
+        env_factory: makes the training env (called once; closed at the end).
+        task_name: stored in the log, checkpoints and policy files; checked on resume.
+        cfg: DQN hyperparameters (DESIGN §5); must equal the checkpoint's on resume.
+        episodes: total training episodes of the run.
+        seed: run seed (≥ 0): the agent's generators and every training episode's reset seed.
+        run_dir: the run folder (created); a fresh run refuses a folder that holds ``latest.pt``.
+        eval_env_factory: makes the evaluation env; None evaluates on the training env (every reset
+            is seeded, so that is deterministic too).
+        eval_seeds: held-out reset seeds; None: ``cfg.eval_episodes`` seeds from
+            :func:`eval_episode_seed`. Must not include a training seed.
+        resume: continue the run in ``run_dir`` from ``latest.pt``.
+        progress: called after every training episode with a dict: episode, episodes, return,
+            success, steps, epsilon, mean_loss, env_steps, rolling_success, rolling_return (last
+            :data:`ROLLING_WINDOW` episodes), eval (this episode's evaluation as a dict, or None),
+            best (the best evaluation so far, or None).
+        record_steps: also keep every step's action and reward in the log.
+        episode_info: maps an episode's final ``info`` to a dict: its ``success`` and
+            ``execution_time_s`` override the ones read from ``info``; other keys become extra float
+            log columns. Default: ``info["success"]`` and ``info["execution_time_s"]`` (or
+            ``t_insert_end − t_contact``).
+        meta: plain metadata (str/int/float/bool/list/dict) for the log attrs and policy files, e.g.
+            ``task_yaml`` and ``normalisation``.
+        device: torch device ("cpu" is bit-reproducible).
+
+    Returns:
+        The run's :class:`TrainResult`.
+
+    Raises:
+        TrainError: bad arguments, spaces DQN cannot handle, a folder that already holds a run (or
+            has none to resume), or a resume with another task, seed, configuration or seeds.
+        KeyboardInterrupt: after saving ``latest.pt`` (state at the last complete episode) and the log.
+    """
+    # ---------------------------------------------------------------- arguments
+    session_start = time.perf_counter()  # wall time counts env creation and checkpoint loading too
+    run_dir = Path(run_dir)
+    if episodes < 1:
+        raise TrainError(f"episodes must be ≥ 1, got {episodes}")
+    if seed < 0:
+        raise TrainError(f"seed must be ≥ 0, got {seed}")
+    ckpt_path, best_path, log_path = run_dir / LATEST, run_dir / BEST, run_dir / LOG
+    if resume and not ckpt_path.is_file():
+        raise TrainError(f"{run_dir}: nothing to resume (no {LATEST})")
+    if not resume and ckpt_path.exists():
+        raise TrainError(f"{run_dir}: already holds a run ({LATEST}); resume it or choose another folder")
+    seeds = (
+        [int(s) for s in eval_seeds]
+        if eval_seeds is not None
+        else [eval_episode_seed(j) for j in range(cfg.eval_episodes)]
+    )
+    if not seeds:
+        raise TrainError("eval_seeds is empty")
+    clash = set(seeds) & {train_episode_seed(seed, i) for i in range(episodes)}
+    if clash:
+        raise TrainError(f"evaluation seed(s) {sorted(clash)[:3]} are also training seeds of this run")
+    run_meta = _plain(dict(meta or {}))
+
+    # ---------------------------------------------------------------- env
+    env = env_factory()
+    eval_env = env
+    try:
+        if eval_env_factory is not None:
+            eval_env = eval_env_factory()
+        obs_dim, n_actions = _spaces(env, "training")
+        if _spaces(eval_env, "evaluation") != (obs_dim, n_actions):
+            raise TrainError("the evaluation env's observation/action sizes differ from the training env's")
+
+        # ------------------------------------------------------------ seeding, agent
+        agent = DQNAgent(obs_dim, n_actions, cfg, seed, device=device)
+        log = TrainLog(n_actions)
+        best: EvalResult | None = None
+        clock = _Clock()
+        done = 0
+
+        # ------------------------------------------------------------ resume
+        if resume:
+            ck = load_checkpoint(ckpt_path)
+            problems = []
+            if ck["task_name"] != task_name:
+                problems.append(f"task {ck['task_name']!r} → {task_name!r}")
+            if int(ck["seed"]) != seed:
+                problems.append(f"seed {ck['seed']} → {seed}")
+            diff = config_diff(ck["config"], cfg.model_dump(mode="json"))
+            if diff:
+                problems.append(f"dqn config {diff}")
+            if list(ck["eval_seeds"]) != seeds:
+                problems.append("evaluation seeds differ")
+            if problems:
+                raise TrainError(f"{run_dir}: cannot resume with other settings: {'; '.join(problems)}")
+            try:
+                agent.load_state_dict(ck["agent"])
+            except ValueError as exc:
+                raise TrainError(f"{ckpt_path}: {exc}") from None
+            log = TrainLog.from_state_dict(ck["log"])
+            best = EvalResult(**ck["best"]) if ck["best"] is not None else None
+            done = int(ck["episodes_done"])
+            clock = _Clock(**ck["timing"])
+            run_meta = {**ck["meta"], **run_meta}
+
+        attrs = {
+            "task_name": task_name,
+            "seed": seed,
+            "config": cfg.model_dump(mode="json"),
+            "eval_seeds": seeds,
+            **{k: v for k, v in run_meta.items() if k not in ("task_name", "seed", "config")},
+        }
+        policy_meta = {**run_meta, "task_name": task_name, "seed": seed}
+
+        def due(k: int) -> bool:
+            return k % cfg.eval_every_episodes == 0 or k == episodes
+
+        def save(k: int) -> None:
+            checkpoint = {
+                "format": CHECKPOINT_FORMAT,
+                "version": CHECKPOINT_VERSION,
+                "stiffrl_version": __version__,
+                "task_name": task_name,
+                "seed": seed,
+                "config": cfg.model_dump(mode="json"),
+                "episodes_done": k,
+                "episodes_target": episodes,
+                "eval_seeds": seeds,
+                "meta": run_meta,
+                "agent": agent.state_dict(),
+                "log": log.state_dict(),
+                "best": asdict(best) if best is not None else None,
+                "timing": asdict(clock),
+            }
+            atomic_torch_save(checkpoint, ckpt_path)
+            log.write(
+                log_path,
+                {
+                    **attrs,
+                    "episodes_target": episodes,
+                    "best": asdict(best) if best is not None else "",
+                    "wall_s": clock.wall,
+                    "time_in_env_s": clock.env,
+                    "time_in_learning_s": clock.learn,
+                },
+            )
+
+        def evaluate(k: int) -> EvalResult:
+            nonlocal best
+            rate, mean_ret, mean_t = evaluate_greedy(
+                lambda o: agent.act(o, greedy=True), eval_env, seeds, episode_info, clock
+            )
+            ev = EvalResult(k, rate, mean_ret, mean_t, len(seeds))
+            if best is None or (ev.success_rate, ev.mean_return) > (best.success_rate, best.mean_return):
+                # best.pt first: if interrupted here, the resumed run re-runs this (identical) evaluation.
+                save_policy(best_path, agent, {**policy_meta, "eval": asdict(ev)})
+                best = ev
+            log.add_eval(k, rate, mean_ret, mean_t, len(seeds))
+            save(k)
+            return ev
+
+        # ------------------------------------------------------------ loop
+        wall_before = clock.wall
+        agent.snapshot()
+        snap_done = done
+        try:
+            evals = log.evals()["episode"]
+            if 0 < done <= episodes and due(done) and (len(evals) == 0 or evals[-1] != done):
+                evaluate(done)  # the previous session was interrupted during this evaluation
+            ep_cols = log.episodes()
+            recent_success = ep_cols["success"][-ROLLING_WINDOW:].tolist()
+            recent_return = ep_cols["return"][-ROLLING_WINDOW:].tolist()
+            while done < episodes:
+                # ---------------------------------------------------- one training episode
+                t_ep = time.perf_counter()
+                epsilon = agent.epsilon
+                t0 = time.perf_counter()
+                obs, info = env.reset(seed=train_episode_seed(seed, done))
+                clock.env += time.perf_counter() - t0
+                ret, steps, losses = 0.0, 0, []
+                counts = np.zeros(n_actions, dtype=np.int64)
+                actions: list[int] = []
+                rewards: list[float] = []
+                while True:
+                    a = agent.act(obs)
+                    t0 = time.perf_counter()
+                    next_obs, r, term, trunc, info = env.step(a)
+                    t1 = time.perf_counter()
+                    # terminated, not truncated: a time-limit cut still bootstraps from next_obs.
+                    loss = agent.observe(obs, a, float(r), next_obs, bool(term))
+                    t2 = time.perf_counter()
+                    clock.env += t1 - t0
+                    clock.learn += t2 - t1
+                    if loss is not None:
+                        losses.append(loss)
+                    counts[a] += 1
+                    ret += float(r)
+                    steps += 1
+                    if record_steps:
+                        actions.append(a)
+                        rewards.append(float(r))
+                    obs = next_obs
+                    if term or trunc:
+                        break
+                agent.end_episode()
+                success, t_exec, extra = _outcome(info, episode_info)
+                row = {
+                    "episode": done + 1,
+                    "return": ret,
+                    "success": success,
+                    "steps": steps,
+                    "execution_time_s": t_exec,
+                    "epsilon": epsilon,
+                    "mean_loss": float(np.mean(losses)) if losses else math.nan,
+                    "action_counts": counts.tolist(),
+                    "wall_s": time.perf_counter() - t_ep,
+                    "env_steps": agent.env_steps,
+                }
+                log.add_episode(
+                    row, extra, actions if record_steps else None, rewards if record_steps else None
+                )
+                done += 1
+                agent.snapshot()
+                snap_done = done
+                clock.wall = wall_before + time.perf_counter() - session_start
+
+                # ---------------------------------------------------- evaluation, saving
+                ev = evaluate(done) if due(done) else None
+                recent_success = [*recent_success, success][-ROLLING_WINDOW:]
+                recent_return = [*recent_return, ret][-ROLLING_WINDOW:]
+                if progress is not None:
+                    progress(
+                        {
+                            **{k: v for k, v in row.items() if k != "action_counts"},
+                            "episodes": episodes,
+                            "rolling_success": float(np.mean(recent_success)),
+                            "rolling_return": float(np.mean(recent_return)),
+                            "eval": asdict(ev) if ev is not None else None,
+                            "best": asdict(best) if best is not None else None,
+                        }
+                    )
+        except KeyboardInterrupt:
+            # Save the state at the end of the last complete episode: the partial one is replayed
+            # identically on resume (its reset seed and the agent's RNG state are both restored).
+            agent.restore_snapshot()
+            log.truncate(snap_done)
+            clock.wall = wall_before + time.perf_counter() - session_start
+            save(snap_done)
+            raise
+        clock.wall = wall_before + time.perf_counter() - session_start
+    finally:
+        env.close()
+        if eval_env is not env:
+            eval_env.close()
+    return TrainResult(run_dir, best, done, clock.wall, clock.env, clock.learn)
+
+
+# --------------------------------------------------------------------------------------------------
+# learning curve
+# --------------------------------------------------------------------------------------------------
+def _t_two_sided_cdf(t: float, nu: int) -> float:
+    """P(|T| ≤ t) for Student's t with integer ``nu`` (Abramowitz & Stegun 26.7.3–4, exact series)."""
+    theta = math.atan(t / math.sqrt(nu))
+    s, c = math.sin(theta), math.cos(theta)
+    c2 = c * c
+    if nu % 2 == 1:
+        total, term = 0.0, 1.0
+        if nu > 1:
+            total = 1.0
+            for k in range(1, (nu - 1) // 2):
+                term *= (2 * k) / (2 * k + 1) * c2
+                total += term
+        return 2.0 / math.pi * (theta + s * c * total)
+    total, term = 1.0, 1.0
+    for k in range(1, nu // 2):
+        term *= (2 * k - 1) / (2 * k) * c2
+        total += term
+    return s * total
+
+
+@functools.lru_cache(maxsize=256)
+def t_quantile(confidence: float, nu: int) -> float:
+    """Half-width factor of the two-sided ``confidence`` t-interval with ``nu`` degrees of freedom.
+
+    E.g. ``t_quantile(0.9, 19) = 1.729`` (the 95th percentile of t₁₉). Bisection on the exact CDF.
+    """
+    if not 0.0 < confidence < 1.0 or nu < 1:
+        raise ValueError("need 0 < confidence < 1 and nu ≥ 1")
+    lo, hi = 0.0, 1.0
+    while _t_two_sided_cdf(hi, nu) < confidence:
+        hi *= 2.0
+    for _ in range(200):
+        mid = 0.5 * (lo + hi)
+        if _t_two_sided_cdf(mid, nu) < confidence:
+            lo = mid
+        else:
+            hi = mid
+        if hi - lo < 1e-12 * hi:
+            break
+    return 0.5 * (lo + hi)
+
+
+def learning_curve(
+    log: TrainLog | Mapping[str, np.ndarray], window: int = 20, confidence: float = 0.9
+) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """Moving mean of the training return with a Student-t confidence band.
+
+    At episode i the window is the trailing ``min(window, i)`` episodes (fewer at the start). The
+    band is the two-sided ``confidence`` t-interval of that window's mean, mean ± t·s/√n with the
+    sample standard deviation s and n − 1 degrees of freedom; NaN where n < 2. Returns are often
+    bimodal (success vs −1), so read the band as a guide to the noise, not an exact coverage.
+
+    Args:
+        log: a :class:`TrainLog`, or columns with ``episode`` and ``return``.
+        window: episodes in the window (20: the paper-scale ``≈150 episodes`` curve stays readable).
+        confidence: two-sided level of the band (0.9 → 90 %).
+
+    Returns:
+        (episode, moving_mean, lo, hi), each of shape (n_episodes,).
+    """
+    cols = log.episodes() if isinstance(log, TrainLog) else log
+    episode = np.asarray(cols["episode"])
+    r = np.asarray(cols["return"], dtype=float)
+    n = len(r)
+    mean = np.full(n, np.nan)
+    lo = np.full(n, np.nan)
+    hi = np.full(n, np.nan)
+    for i in range(n):
+        x = r[max(0, i - window + 1) : i + 1]
+        mean[i] = x.mean()
+        if len(x) >= 2:
+            half = t_quantile(confidence, len(x) - 1) * x.std(ddof=1) / math.sqrt(len(x))
+            lo[i], hi[i] = mean[i] - half, mean[i] + half
+    return episode, mean, lo, hi
