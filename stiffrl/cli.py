@@ -392,7 +392,10 @@ def train(
             _atomic_write_text(run_dir / "task.yaml", t.to_yaml())
         meta = {
             "task_yaml": t.to_yaml(),
-            "normalisation": "state: task.state (p_x, p_y / xy_scale_m; p_z term; f / force_scale_N; tau / torque_scale_Nm)",
+            "normalisation": (
+                "task.state: p_x, p_y / xy_scale_m; (p_z - p_z^i)/(p_z^i - p_z^g); "
+                "f / force_scale_N; tau / torque_scale_Nm"
+            ),
             "actions": t.stiffness.action_names,
         }
 

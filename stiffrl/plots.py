@@ -9,10 +9,10 @@ from pathlib import Path
 import matplotlib
 
 matplotlib.use("Agg")  # headless: files only
-import matplotlib.pyplot as plt  # noqa: E402
-import numpy as np  # noqa: E402
+import matplotlib.pyplot as plt
+import numpy as np
 
-from stiffrl.io.trainlog import read_trainlog  # noqa: E402
+from stiffrl.io.trainlog import read_trainlog
 
 #: One column of a two-column paper, inches.
 COLUMN_WIDTH_IN = 3.5
