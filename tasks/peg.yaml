@@ -17,11 +17,12 @@ geometry:
   hole_wall_mm: 12.0                # assumption
   hole_sides: 16                    # assumption: the hole is a regular 16-gon of flat walls in the simulator
   hole_position_m: [0.35, 0.0, 0.10]  # assumption: top centre of the nominal hole in the robot's base frame
-  friction: 0.3                     # assumption: steel on steel, dry
+  friction: 0.1                     # assumption: ground, lightly oiled steel. Bullet multiplies the two bodies' coefficients: the prototype's 0.3 on both ran at 0.09; dry 0.3 (tasks/peg-dry.yaml) stalls the search past the 3 s limit
 
 physics:                            # assumption: all of it; unset keys take the measured defaults of docs/physics.md
   length_unit: mm                   # assumption: Bullet's margins are 0.001 world units; in mm they are 1 µm (DESIGN §3)
   substeps: 1                       # assumption: sub-stepping cost proportionally and bought nothing (DESIGN §3)
+  contact_breaking_threshold: 1.0e-4  # assumption: sim units (0.1 µm here). The world default 0.02 (20 µm, the whole clearance) keeps chamfer contacts alive in the bore: the peg jammed 0.5 mm deep, 0/3 oracle; 1e-4 gave 3/3. Resting contact hops more at 1e-4 (docs/physics.md)
 
 robot:
   model: xarm6                      # assumption: a six-DOF arm like the paper's; the xArm6 ships with pybullet_data

@@ -132,6 +132,8 @@ class AssemblyCell:
             orientation_xyzw=matrix_to_quat(part_rot).tolist(),
             collision_margin_m=s.collision_margin_m,
         )
+        # Bullet multiplies the two bodies' friction coefficients: the hole carries μ, the peg 1.
+        p.changeDynamics(self.peg, -1, lateralFriction=1.0, physicsClientId=c)
         if grasp.kind == "rigid":
             raise TaskError("grasp.kind 'rigid' is not supported by the arm cell (use 'compliant')")
         self.grasp = CompliantGrasp(

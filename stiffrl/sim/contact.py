@@ -85,7 +85,14 @@ def contact_wrench(
     force_scale = 1.0 / units.force
     torque_scale = 1.0 / units.torque
     wrench = np.array(
-        [fx * force_scale, fy * force_scale, fz * force_scale, tx * torque_scale, ty * torque_scale, tz * torque_scale]
+        [
+            fx * force_scale,
+            fy * force_scale,
+            fz * force_scale,
+            tx * torque_scale,
+            ty * torque_scale,
+            tz * torque_scale,
+        ]
     )
     return wrench, len(points), max(0.0, -min_distance) / scale
 
@@ -113,13 +120,18 @@ def contact_wrench_numpy(
     if not points:
         return np.zeros(6), 0, 0.0
     rows = np.array(
-        [(*cp[_POS_ON_B], *cp[_NORMAL_ON_B], *cp[_DIR_1], *cp[_DIR_2], cp[9], cp[10], cp[12], cp[8]) for cp in points]
+        [
+            (*cp[_POS_ON_B], *cp[_NORMAL_ON_B], *cp[_DIR_1], *cp[_DIR_2], cp[9], cp[10], cp[12], cp[8])
+            for cp in points
+        ]
     )
     position, normal, d1, d2 = rows[:, 0:3], rows[:, 3:6], rows[:, 6:9], rows[:, 9:12]
     sign = np.where(np.einsum("ij,ij->i", np.cross(d1, d2), normal) >= 0.0, 1.0, -1.0)
     force = rows[:, 12:13] * normal + (sign * rows[:, 13])[:, None] * d1 + (sign * rows[:, 14])[:, None] * d2
     arm = position - np.asarray(point_m, dtype=float) * units.length
-    wrench = np.concatenate([force.sum(axis=0) / units.force, np.cross(arm, force).sum(axis=0) / units.torque])
+    wrench = np.concatenate(
+        [force.sum(axis=0) / units.force, np.cross(arm, force).sum(axis=0) / units.torque]
+    )
     return wrench, len(points), max(0.0, -float(rows[:, 15].min())) / units.length
 
 

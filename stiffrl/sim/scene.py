@@ -37,7 +37,7 @@ _MAX_SHAPE_ARRAY = 16
 
 #: Vertices per ring of the peg's chamfer frustum: fewer facets show as a polygonal tip whose
 #: across-flats width differs from the cylinder's by r(1 − cos(π/n)).
-FRUSTUM_VERTICES_PER_RING = 128
+FRUSTUM_VERTICES_PER_RING = 96
 
 
 #: Velocity clamp set on every body built here (m/s); Bullet's default is 100 simulator units/s.
@@ -63,9 +63,7 @@ class PegGeometry:
         if self.diameter_m <= 0.0 or self.length_m <= 0.0:
             raise ValueError("peg diameter and length must be positive")
         if not 0.0 <= self.tip_chamfer_m < min(self.diameter_m / 2.0, self.length_m):
-            raise ValueError(
-                f"tip_chamfer_m must be in [0, min(radius, length)), got {self.tip_chamfer_m}"
-            )
+            raise ValueError(f"tip_chamfer_m must be in [0, min(radius, length)), got {self.tip_chamfer_m}")
 
     @property
     def radius_m(self) -> float:
@@ -84,7 +82,10 @@ class PegGeometry:
     @property
     def volume_m3(self) -> float:
         """Solid volume (m³)."""
-        return sum(math.pi * (rho**2).integ()(s1) - math.pi * (rho**2).integ()(s0) for s0, s1, rho in self._segments())
+        return sum(
+            math.pi * (rho**2).integ()(s1) - math.pi * (rho**2).integ()(s0)
+            for s0, s1, rho in self._segments()
+        )
 
     @property
     def com_from_tip_m(self) -> float:
@@ -172,7 +173,8 @@ def build_peg(
         length_m: peg length (m).
         tip_chamfer_m: 45° tip chamfer leg (m); 0 for a sharp-edged peg.
         mass_kg: mass (kg); the inertia is that of the solid with uniform density.
-        friction: Coulomb friction coefficient (Bullet multiplies the two bodies' coefficients).
+        friction: friction coefficient of this body. Bullet multiplies the two bodies' coefficients,
+            so for a pair coefficient μ give one body μ and the other 1.
         position_m: world position of the peg frame origin, the tip centre (m).
         orientation_xyzw: world orientation of the peg frame, quaternion (x, y, z, w).
         collision_margin_m: collision margin (m); ``None`` keeps Bullet's default (0.001 sim units).
@@ -282,7 +284,9 @@ def reset_tip_pose(
         orientation_xyzw: peg frame orientation.
     """
     com, orientation = _tip_to_com(position_m, orientation_xyzw, com_from_tip_m)
-    p.resetBasePositionAndOrientation(body, (com * units.length).tolist(), orientation, physicsClientId=client)
+    p.resetBasePositionAndOrientation(
+        body, (com * units.length).tolist(), orientation, physicsClientId=client
+    )
     p.resetBaseVelocity(body, [0.0, 0.0, 0.0], [0.0, 0.0, 0.0], physicsClientId=client)
 
 
@@ -399,7 +403,9 @@ def _hole_urdf(hole: HoleGeometry, scale: float, directory: Path) -> str:
     if hole.bottom:
         floor = wall  # floor thickness: as thick as the wall, enough for the solver at any speed here
         side = 2.0 * r_out * scale
-        elements.append(_box_xml((side, side, floor * scale), (0.0, 0.0, (-depth - floor / 2.0) * scale), (0, 0, 0)))
+        elements.append(
+            _box_xml((side, side, floor * scale), (0.0, 0.0, (-depth - floor / 2.0) * scale), (0, 0, 0))
+        )
     body = "\n".join(elements)
     return (
         '<?xml version="1.0"?>\n<robot name="hole"><link name="block">'
@@ -435,7 +441,7 @@ def build_hole(
         wall_m: wall thickness (m).
         n_sides: polygon sides (16–32; more if tilt toward a corner matters).
         position_m: world position of the hole frame origin, the centre of the top surface (m).
-        friction: Coulomb friction coefficient.
+        friction: friction coefficient of the block (Bullet multiplies it with the other body's).
         edge_chamfer_m: 45° countersink leg (m). With a chamfer each wall segment is a convex-hull
             wedge with the countersink cut into it (see ``docs/physics.md`` for what was checked).
         bottom: add a floor at z = −depth.
@@ -463,6 +469,7 @@ def build_hole(
 # ------------------------------------------------------------------------------------- rigid hold
 #: Rotational inertia of the two-axis hold's carriage (kg·m²), 10⁶ times the peg's.
 CARRIAGE_INERTIA_KG_M2 = 10.0
+
 
 class RigidHold:
     """Hold a peg rigidly on a kinematic anchor, optionally free along one or two world directions.
@@ -543,7 +550,14 @@ class RigidHold:
             # The carriage carries the anchor (world side); the peg slides on the carriage.
             self._anchored = self.carriage
             inner = p.createConstraint(
-                peg, -1, self.carriage, -1, p.JOINT_PRISMATIC, axes_body[1], [0, 0, 0], [0, 0, 0],
+                peg,
+                -1,
+                self.carriage,
+                -1,
+                p.JOINT_PRISMATIC,
+                axes_body[1],
+                [0, 0, 0],
+                [0, 0, 0],
                 physicsClientId=client,
             )
             p.changeConstraint(inner, maxForce=self._max_force, physicsClientId=client)
@@ -658,8 +672,9 @@ class ForceLimitedServo:
         travel = self._travel_m()
         velocity_sim = p.getBaseVelocity(self.body, physicsClientId=self.client)[0]
         speed = float(np.dot(velocity_sim, self.axis)) / self.units.length
-        self.travel_ref_m = min(self.travel_ref_m + self.speed_m_s * self.time_step_s,
-                                travel + self.max_force_n / self.k_n_m)
+        self.travel_ref_m = min(
+            self.travel_ref_m + self.speed_m_s * self.time_step_s, travel + self.max_force_n / self.k_n_m
+        )
         push = self.k_n_m * (self.travel_ref_m - travel) + self.d_n_s_m * (self.speed_m_s - speed)
         self.saturated = push >= self.max_force_n
         push = float(np.clip(push, -self.max_force_n, self.max_force_n))
@@ -703,7 +718,9 @@ class PegInHoleCell:
 
     def tip(self) -> tuple[np.ndarray, np.ndarray]:
         """Tip centre (m) and peg axis (world unit vector, tip → grasp)."""
-        tip, orientation = get_tip_pose(self.client, self.peg_id, self.peg.com_from_tip_m, self.settings.units)
+        tip, orientation = get_tip_pose(
+            self.client, self.peg_id, self.peg.com_from_tip_m, self.settings.units
+        )
         return tip, np.asarray(p.getMatrixFromQuaternion(orientation)).reshape(3, 3)[:, 2]
 
     def leading_depth_m(self) -> float:
@@ -767,7 +784,14 @@ def build_cell(
     margin = settings.collision_margin_m
     hole = HoleGeometry(hole_diameter_m, hole_depth_m, wall_m, n_sides)
     hole_id = build_hole(
-        client, units, hole_diameter_m, hole_depth_m, wall_m, n_sides, (0.0, 0.0, 0.0), friction,
+        client,
+        units,
+        hole_diameter_m,
+        hole_depth_m,
+        wall_m,
+        n_sides,
+        (0.0, 0.0, 0.0),
+        friction,
         collision_margin_m=margin,
     )
     tilt = math.radians(tilt_deg)
@@ -775,7 +799,15 @@ def build_cell(
     peg = PegGeometry(peg_diameter_m, peg_length_m, tip_chamfer_m)
     tip = (tip_xy_m[0], tip_xy_m[1], peg.radius_m * math.sin(tilt) + start_gap_m)
     peg_id = build_peg(
-        client, units, peg_diameter_m, peg_length_m, tip_chamfer_m, peg_mass_kg, 1.0, tip, orientation,
+        client,
+        units,
+        peg_diameter_m,
+        peg_length_m,
+        tip_chamfer_m,
+        peg_mass_kg,
+        1.0,
+        tip,
+        orientation,
         collision_margin_m=margin,
     )
     return PegInHoleCell(client, settings, hole_id, hole, peg_id, peg, peg_mass_kg)
@@ -854,7 +886,12 @@ def push_insert(
     max_depth_m = cell.hole.depth_m if max_depth_m is None else max_depth_m
     free = [[0.0, 0.0, 1.0], [1.0, 0.0, 0.0]] if lateral_free else [[0.0, 0.0, 1.0]]
     hold = RigidHold(
-        cell.client, cell.peg_id, cell.peg.com_from_tip_m, units, free_axes=free, carriage_mass_kg=carriage_mass_kg
+        cell.client,
+        cell.peg_id,
+        cell.peg.com_from_tip_m,
+        units,
+        free_axes=free,
+        carriage_mass_kg=carriage_mass_kg,
     )
     servo = ForceLimitedServo(
         cell.client,
@@ -874,7 +911,8 @@ def push_insert(
     last_depth = cell.leading_depth_m()
     settled = False
     step = 0
-    for step in range(1, max_steps + 1):
+    while step < max_steps:
+        step += 1
         servo.apply()
         t0 = time.perf_counter()
         p.stepSimulation(physicsClientId=cell.client)
