@@ -387,9 +387,9 @@ def train(
             run_dir = out / tr.run_name(t.name, run_seed)
             total = episodes
             run_dir.mkdir(parents=True, exist_ok=False)
-            from stiffrl.experiments.design import _atomic_write_text
+            from stiffrl.atomic import atomic_write_text
 
-            _atomic_write_text(run_dir / "task.yaml", t.to_yaml())
+            atomic_write_text(run_dir / "task.yaml", t.to_yaml())
         meta = {
             "task_yaml": t.to_yaml(),
             "normalisation": (

@@ -2,8 +2,6 @@
 
 from __future__ import annotations
 
-import os
-import tempfile
 from pathlib import Path
 
 import matplotlib
@@ -12,6 +10,7 @@ matplotlib.use("Agg")  # headless: files only
 import matplotlib.pyplot as plt
 import numpy as np
 
+from stiffrl.atomic import atomic_target
 from stiffrl.io.trainlog import read_trainlog
 
 #: One column of a two-column paper, inches.
@@ -20,15 +19,9 @@ COLUMN_WIDTH_IN = 3.5
 
 def _save(fig: plt.Figure, out: Path) -> None:
     """Write a figure atomically (temp file + rename)."""
-    out.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(dir=out.parent, prefix=f".{out.name}.", suffix=".png")
-    os.close(fd)
     try:
-        fig.savefig(tmp, dpi=200, bbox_inches="tight")
-        os.replace(tmp, out)
-    except BaseException:
-        Path(tmp).unlink(missing_ok=True)
-        raise
+        with atomic_target(out, suffix=".png") as tmp:
+            fig.savefig(tmp, dpi=200, bbox_inches="tight")
     finally:
         plt.close(fig)
 

@@ -25,8 +25,6 @@ from __future__ import annotations
 import copy
 import json
 import math
-import os
-import tempfile
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 from pathlib import Path
@@ -38,6 +36,7 @@ import torch.nn.functional as F
 from torch import nn
 
 from stiffrl import __version__
+from stiffrl.atomic import atomic_target
 from stiffrl.config import DQNConfig
 
 POLICY_FORMAT = "stiffrl-policy"
@@ -463,16 +462,8 @@ def atomic_torch_save(obj: Any, path: str | Path) -> None:
 
     A reader never sees a half-written file, and an interrupted write leaves the previous version.
     """
-    path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
-    os.close(fd)
-    try:
+    with atomic_target(path) as tmp:
         torch.save(obj, tmp)
-        os.replace(tmp, path)
-    except BaseException:
-        Path(tmp).unlink(missing_ok=True)
-        raise
 
 
 def safe_torch_load(path: str | Path) -> Any:

@@ -185,14 +185,17 @@ class Episode:
             axis = np.cross([0.0, 0.0, 1.0], toward)
             r0 = rotvec_to_matrix(-axis * options.tilt_rad) @ r0
         self.r0 = r0
-        try:
-            q0 = ik_solve(self.cell.chain, self.cell.home_q, self.start, r0)
-        except IKError as exc:
-            self._finish("unreachable", detail=str(exc))
-            return
         hole = self.nominal_hole.copy()
         hole[:2] += options.hole_error_m
         self.true_hole = hole
+        # what the observation shows if the episode cannot start
+        self.tip, self.rot, self.wrench = self.start.copy(), r0, np.zeros(6)
+        self.pz_initial = float(self.start[2] - self.nominal_hole[2])
+        try:
+            q0 = ik_solve(self.cell.chain, self.cell.home_q, self.start, r0)
+        except IKError as exc:
+            self._finish("unreachable", detail=f"start pose: {exc}")
+            return
         self.cell.reset(q0, hole_top=hole)
 
         ctrl = task.controller

@@ -141,7 +141,11 @@ class InsertionEnv(gym.Env[np.ndarray, np.int64]):
             "success": s.success,
             "steps": ep.steps if hasattr(ep, "steps") else 0,
         }
-        if ep.cell.grasp is not None and hasattr(ep, "true_hole"):
+        if (
+            ep.cell.grasp is not None
+            and hasattr(ep, "true_hole")
+            and not (ep.done and s.failure_reason == "unreachable")
+        ):
             priv = ep.privileged()
             info["part_tip_rel_hole_m"] = priv["part_tip_rel_hole"]
             info["hole_error_m"] = priv["hole_error"][:2]

@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import os
-import tempfile
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Literal
@@ -13,6 +12,7 @@ import yaml
 from rich.console import Console
 from rich.table import Table
 
+from stiffrl.atomic import atomic_write_text
 from stiffrl.config import (
     AXES,
     AdmittanceConfig,
@@ -95,18 +95,6 @@ def design_and_analyse(
     return DesignResult(reports, disc, periods_s, designed, source)
 
 
-def _atomic_write_text(path: Path, text: str) -> None:
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
-    try:
-        with os.fdopen(fd, "w", encoding="utf-8") as fh:
-            fh.write(text)
-        os.replace(tmp, path)
-    except BaseException:
-        Path(tmp).unlink(missing_ok=True)
-        raise
-
-
 def write_designed(result: DesignResult, out: Path, task_path: Path | None) -> None:
     """Write the designed matrices in task-file format (atomically).
 
@@ -132,7 +120,7 @@ def write_designed(result: DesignResult, out: Path, task_path: Path | None) -> N
         }
     else:
         data = {"stiffness": {"matrices": entries}}
-    _atomic_write_text(out, header + yaml.safe_dump(data, sort_keys=False))
+    atomic_write_text(out, header + yaml.safe_dump(data, sort_keys=False))
 
 
 def _fmt_vec_mm(v: np.ndarray) -> str:

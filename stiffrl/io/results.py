@@ -25,8 +25,6 @@ from __future__ import annotations
 
 import datetime as _dt
 import json
-import os
-import tempfile
 from collections.abc import Iterable, Mapping
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -34,6 +32,8 @@ from typing import Any
 
 import h5py
 import numpy as np
+
+from stiffrl.atomic import atomic_target
 
 FORMAT = "stiffrl-results"
 SCHEMA_VERSION = 1
@@ -130,11 +130,7 @@ def write_results(path: str | Path, results: Results, traces: bool = True) -> No
         results: attributes and episodes.
         traces: store the 1 kHz traces of episodes that have them.
     """
-    path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
-    os.close(fd)
-    try:
+    with atomic_target(path) as tmp:
         with h5py.File(tmp, "w") as f:
             f.attrs["format"] = FORMAT
             f.attrs["schema_version"] = SCHEMA_VERSION
@@ -157,10 +153,6 @@ def write_results(path: str | Path, results: Results, traces: bool = True) -> No
                     for name, arr in ep.traces.items():
                         ds = tg.create_dataset(name, data=arr, compression="lzf" if arr.size > 1024 else None)
                         ds.attrs["units"] = TRACE_UNITS.get(name, "")
-        os.replace(tmp, path)
-    except BaseException:
-        Path(tmp).unlink(missing_ok=True)
-        raise
 
 
 def _check(f: h5py.File, path: Path) -> None:

@@ -28,8 +28,6 @@ from __future__ import annotations
 import datetime as _dt
 import json
 import math
-import os
-import tempfile
 from collections.abc import Mapping, Sequence
 from pathlib import Path
 from typing import Any
@@ -38,6 +36,7 @@ import h5py
 import numpy as np
 
 from stiffrl import __version__
+from stiffrl.atomic import atomic_target
 
 FORMAT = "stiffrl-trainlog"
 SCHEMA_VERSION = 1
@@ -229,11 +228,7 @@ class TrainLog:
             attrs: root attributes (task_name, task_yaml, seed, config …); non-scalars are stored
                 as JSON strings. ``format`` and ``schema_version`` are always this module's.
         """
-        path = Path(path)
-        path.parent.mkdir(parents=True, exist_ok=True)
-        fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
-        os.close(fd)
-        try:
+        with atomic_target(path) as tmp:
             with h5py.File(tmp, "w") as f:
                 f.attrs["created"] = _dt.datetime.now(_dt.UTC).isoformat(timespec="seconds")
                 f.attrs["stiffrl_version"] = __version__
@@ -256,10 +251,6 @@ class TrainLog:
                     s = f.create_group("steps")
                     for k, v in zip(("actions", "rewards", "offsets"), steps, strict=True):
                         s.create_dataset(k, data=v, compression="lzf" if v.size > 1024 else None)
-            os.replace(tmp, path)
-        except BaseException:
-            Path(tmp).unlink(missing_ok=True)
-            raise
 
 
 def _attr_value(v: Any) -> Any:
