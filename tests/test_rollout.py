@@ -33,7 +33,18 @@ def test_unreachable_start_ends_the_episode_with_a_reason_and_keeps_the_file(tmp
 def test_results_file_round_trip_and_reader_checks(tmp_path: Path) -> None:
     out = tmp_path / "r.h5"
     res = runner.invoke(
-        app, ["rollout", str(TASKS / "peg.yaml"), "--policy", "fixed:K4", "--offset-mm", "0", "0", "--out", str(out)]
+        app,
+        [
+            "rollout",
+            str(TASKS / "peg.yaml"),
+            "--policy",
+            "fixed:K4",
+            "--offset-mm",
+            "0",
+            "0",
+            "--out",
+            str(out),
+        ],
     )
     assert res.exit_code == 0, res.output
     r = read_results(out)
