@@ -6,6 +6,7 @@ import math
 
 import numpy as np
 import pytest
+from _paper import K1_PRINTED_T, K2_T, K3_T, K4_T, KR, PERIODS, ZETA, M
 
 from stiffrl.control.admittance import AdmittanceModel
 from stiffrl.control.linalg import admittance_transition, expm, zoh_discretise
@@ -17,16 +18,6 @@ from stiffrl.control.stiffness import (
     rotate_stiffness,
     stiffness_from_blocks,
 )
-
-# Same fixtures as test_stiffness.py (kept local so each test file stands alone).
-K1_PRINTED_T = np.array([[525.0, 194.0, -194.0], [194.0, 662.0, 137.0], [-194.0, 137.0, 662.0]])
-K2_T = np.array([[525.0, 0.0, -275.0], [0.0, 800.0, 0.0], [-275.0, 0.0, 525.0]])
-K3_T = np.array([[800.0, 0.0, 0.0], [0.0, 525.0, 275.0], [0.0, 275.0, 525.0]])
-K4_T = np.diag([300.0, 300.0, 800.0])
-KR = np.diag([50.0, 50.0, 50.0])
-M = np.diag([1.0, 1.0, 1.0, 0.01, 0.01, 0.01])
-ZETA = 2.5
-PERIODS = (0.001, 0.002, 0.005, 0.02)
 
 
 def paper_set() -> dict[str, np.ndarray]:
