@@ -171,8 +171,16 @@ class PhysicsConfig(_Model):
     contact_breaking_threshold: PositiveFloat | None = None
     collision_margin_m: NonNegFloat | None = None
     substeps: int = Field(1, ge=1, le=100)
-    contact_stiffness: PositiveFloat | None = None
-    contact_damping: PositiveFloat | None = None
+    contact_stiffness_N_per_m: PositiveFloat | None = Field(
+        None, description="finite (soft) contact stiffness of the hole; null: rigid contact"
+    )
+    contact_damping_Ns_per_m: PositiveFloat | None = None
+
+    @model_validator(mode="after")
+    def _soft_contact(self) -> PhysicsConfig:
+        if (self.contact_stiffness_N_per_m is None) != (self.contact_damping_Ns_per_m is None):
+            raise ValueError("give both contact_stiffness_N_per_m and contact_damping_Ns_per_m, or neither")
+        return self
 
 
 class RobotConfig(_Model):
@@ -190,9 +198,10 @@ class RobotConfig(_Model):
 
 
 class GraspConfig(_Model):
-    """How the gripper holds the part: a compliant 6-DOF spring-damper, or a rigid weld."""
+    """How the gripper holds the part: a compliant 6-DOF spring-damper (a rigid weld made impacts
+    unphysical, DESIGN §3, so none is offered)."""
 
-    kind: Literal["compliant", "rigid"] = "compliant"
+    kind: Literal["compliant"] = "compliant"
     translational_stiffness_N_per_m: PositiveFloat = 2.0e4
     translational_damping_ratio: NonNegFloat = 1.0
     tilt_stiffness_Nm_per_rad: PositiveFloat = 5.0

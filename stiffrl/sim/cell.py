@@ -115,6 +115,16 @@ class AssemblyCell:
             edge_chamfer_m=geo.hole_edge_chamfer_mm * 1e-3,
             collision_margin_m=s.collision_margin_m,
         )
+        phys = self.task.physics
+        if phys.contact_stiffness_N_per_m is not None:
+            # N/m and N·s/m carry force per length: the same numbers in any length unit
+            p.changeDynamics(
+                self.hole,
+                -1,
+                contactStiffness=phys.contact_stiffness_N_per_m,
+                contactDamping=phys.contact_damping_Ns_per_m,
+                physicsClientId=c,
+            )
         self.robot.reset_joints(q0)
         tip, rot, _ = self.chain.forward_jacobian(q0)
         part_rot = rot @ PART_IN_TOOL
@@ -134,8 +144,6 @@ class AssemblyCell:
         )
         # Bullet multiplies the two bodies' friction coefficients: the hole carries μ, the peg 1.
         p.changeDynamics(self.peg, -1, lateralFriction=1.0, physicsClientId=c)
-        if grasp.kind == "rigid":
-            raise TaskError("grasp.kind 'rigid' is not supported by the arm cell (use 'compliant')")
         self.grasp = CompliantGrasp(
             c,
             self.units,
