@@ -77,3 +77,23 @@ def test_bad_rollout_options_exit_2(args: list[str], needle: str) -> None:
     res = runner.invoke(app, ["rollout", str(TASKS / "peg.yaml"), *args])
     assert res.exit_code == 2, res.output
     assert needle in res.output
+
+
+@pytest.mark.slow
+def test_results_are_identical_for_any_worker_count(tmp_path: Path) -> None:
+    """Episode i is seeded from (seed, i) alone: 1 and 2 worker processes write the same summaries."""
+    outs = []
+    for workers in (1, 2):
+        out = tmp_path / f"w{workers}.h5"
+        res = runner.invoke(
+            app,
+            ["rollout", str(TASKS / "peg.yaml"), "--policy", "random", "--episodes", "3", "--seed", "5",
+             "--workers", str(workers), "--no-traces", "--out", str(out)],
+        )  # fmt: skip
+        assert res.exit_code == 0, res.output
+        outs.append(read_results(out, traces=False))
+    a, b = outs
+    for ea, eb in zip(a.episodes, b.episodes, strict=True):
+        assert ea.actions.tolist() == eb.actions.tolist()
+        for key in ("success", "failure_reason", "steps", "t_end_s", "peak_force_N", "hole_error_mm"):
+            assert ea.summary[key] == eb.summary[key], key
