@@ -46,11 +46,7 @@ while not done:
     obs = ep.observation().copy()
     info = env._info()
 print("success", ep.summary.success, "t", ep.t)
-print(
-    "worst reported: reported %.2f um, geometric %.2f um at t=%.3f"
-    % (worst_rep[0] * 1e6, worst_rep[1] * 1e6, worst_rep[2])
-)
-print(
-    "worst geometric: reported %.2f um, geometric %.2f um at t=%.3f"
-    % (worst_geo[0] * 1e6, worst_geo[1] * 1e6, worst_geo[2])
-)
+rep_um, geo_um, at = worst_rep[0] * 1e6, worst_rep[1] * 1e6, worst_rep[2]
+print(f"worst reported: reported {rep_um:.2f} um, geometric {geo_um:.2f} um at t={at:.3f}")
+rep_um, geo_um, at = worst_geo[0] * 1e6, worst_geo[1] * 1e6, worst_geo[2]
+print(f"worst geometric: reported {rep_um:.2f} um, geometric {geo_um:.2f} um at t={at:.3f}")
