@@ -34,6 +34,7 @@ import h5py
 import numpy as np
 
 from stiffrl.atomic import atomic_target
+from stiffrl.io.hdf5 import open_checked
 
 FORMAT = "stiffrl-results"
 SCHEMA_VERSION = 1
@@ -155,30 +156,14 @@ def write_results(path: str | Path, results: Results, traces: bool = True) -> No
                         ds.attrs["units"] = TRACE_UNITS.get(name, "")
 
 
-def _check(f: h5py.File, path: Path) -> None:
-    if f.attrs.get("format") != FORMAT:
-        raise ResultsFileError(f"{path}: not a stiffrl results file (no format attribute {FORMAT!r})")
-    version = int(f.attrs.get("schema_version", -1))
-    if version != SCHEMA_VERSION:
-        raise ResultsFileError(
-            f"{path}: results schema version {version}, this stiffrl reads version {SCHEMA_VERSION}"
-        )
-
-
 def _open(path: Path) -> h5py.File:
-    if not path.exists():
-        raise ResultsFileError(f"{path}: no such file")
-    try:
-        return h5py.File(path, "r")
-    except OSError:
-        raise ResultsFileError(f"{path}: not an HDF5 file (is it a stiffrl results file?)") from None
+    return open_checked(path, FORMAT, SCHEMA_VERSION, "results file", ResultsFileError)
 
 
 def read_attrs(path: str | Path) -> dict[str, Any]:
     """The root attributes of a results file (checked)."""
     path = Path(path)
     with _open(path) as f:
-        _check(f, path)
         return {k: (v.decode() if isinstance(v, bytes) else v) for k, v in f.attrs.items()}
 
 
@@ -186,7 +171,6 @@ def read_summary(path: str | Path) -> dict[str, np.ndarray]:
     """The /summary columns of a results file (checked)."""
     path = Path(path)
     with _open(path) as f:
-        _check(f, path)
         out = {}
         for name, ds in f["summary"].items():
             arr = ds[()]

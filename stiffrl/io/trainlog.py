@@ -37,6 +37,7 @@ import numpy as np
 
 from stiffrl import __version__
 from stiffrl.atomic import atomic_target
+from stiffrl.io.hdf5 import open_checked
 
 FORMAT = "stiffrl-trainlog"
 SCHEMA_VERSION = 1
@@ -267,20 +268,7 @@ def read_trainlog(path: str | Path) -> TrainLog:
             version; the message is one line naming the file.
     """
     path = Path(path)
-    if not path.is_file():
-        raise TrainLogError(f"{path}: no such file")
-    try:
-        f = h5py.File(path, "r")
-    except OSError:
-        raise TrainLogError(f"{path}: not an HDF5 file (is it a stiffrl training log?)") from None
-    with f:
-        if f.attrs.get("format") != FORMAT:
-            raise TrainLogError(f"{path}: not a stiffrl training log (no format attribute {FORMAT!r})")
-        version = int(f.attrs.get("schema_version", -1))
-        if version != SCHEMA_VERSION:
-            raise TrainLogError(
-                f"{path}: training log schema version {version}, this stiffrl reads version {SCHEMA_VERSION}"
-            )
+    with open_checked(path, FORMAT, SCHEMA_VERSION, "training log", TrainLogError) as f:
         log = TrainLog(int(f.attrs["n_actions"]))
         g = f["episodes"]
         log._ep = {k: g[k][()].tolist() for k in EPISODE_FIELDS}
