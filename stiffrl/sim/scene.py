@@ -934,21 +934,17 @@ def push_insert(
         if still >= settle_steps:
             settled = True
             break
-    tip, axis = cell.tip()
-    final_geometric = peg_hole_overlap_m(cell.peg, tip, axis, cell.hole, (0.0, 0.0, 0.0))
-    hold.remove()
-    return InsertionResult(
-        depth_m=cell.leading_depth_m(),
-        max_reported_penetration_m=max_reported,
-        max_geometric_penetration_m=max(max_geometric, final_geometric),
-        final_reported_penetration_m=penetration,
-        final_geometric_penetration_m=final_geometric,
-        final_wrench=wrench,
-        steps=step,
-        contact_steps=contact_steps,
-        us_per_contact_step=1e6 * contact_time_s / max(1, contact_steps),
-        final_tilt_rad=math.acos(min(1.0, float(axis[2]))),
-        settled=settled,
+    return _finish_rig(
+        cell,
+        hold,
+        max_reported,
+        max_geometric,
+        penetration,
+        wrench,
+        step,
+        contact_steps,
+        contact_time_s,
+        settled,
     )
 
 
@@ -1016,6 +1012,35 @@ def drive_insert(
             break
         if cell.leading_depth_m() >= max_depth_m - 1e-6:
             break
+    return _finish_rig(
+        cell,
+        hold,
+        max_reported,
+        max_geometric,
+        penetration,
+        wrench,
+        step,
+        contact_steps,
+        contact_time_s,
+        stopped_at is not None,
+    )
+
+
+def _finish_rig(
+    cell: PegInHoleCell,
+    hold: RigidHold,
+    max_reported: float,
+    max_geometric: float,
+    penetration: float,
+    wrench: np.ndarray,
+    step: int,
+    contact_steps: int,
+    contact_time_s: float,
+    settled: bool,
+) -> InsertionResult:
+    """Release the rig and package a run of :func:`push_insert` or :func:`drive_insert`."""
+    from stiffrl.sim.contact import peg_hole_overlap_m  # contact imports this module
+
     tip, axis = cell.tip()
     final_geometric = peg_hole_overlap_m(cell.peg, tip, axis, cell.hole, (0.0, 0.0, 0.0))
     hold.remove()
@@ -1030,5 +1055,5 @@ def drive_insert(
         contact_steps=contact_steps,
         us_per_contact_step=1e6 * contact_time_s / max(1, contact_steps),
         final_tilt_rad=math.acos(min(1.0, float(axis[2]))),
-        settled=stopped_at is not None,
+        settled=settled,
     )
