@@ -420,7 +420,7 @@ def train(
 
             try:
                 result = tr.train(
-                    lambda: InsertionEnv(t),
+                    lambda: InsertionEnv(t, diagnostics=False),
                     t.name,
                     t.dqn,
                     total,

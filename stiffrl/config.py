@@ -157,6 +157,17 @@ Geometry = Annotated[PegInHoleGeometry | GearGeometry, Field(discriminator="kind
 # --------------------------------------------------------------------------------------------------
 # physics, robot, grasp, sensor
 # --------------------------------------------------------------------------------------------------
+class SurfaceSolverConfig(_Model):
+    """Solver settings for the search phase, when the part's tip face rests on the block's top face.
+
+    That contact is a many-point, sticking one that never meets the solver's residual threshold, so it
+    runs every iteration; its accuracy needs (a flat face on a flat face) are far below the bore's.
+    """
+
+    solver_iterations: int = Field(..., ge=1, le=10000)
+    enable_sat: bool = False
+
+
 class PhysicsConfig(_Model):
     """Bullet settings. Lengths are SI; the simulator converts them to its own unit.
 
@@ -166,6 +177,13 @@ class PhysicsConfig(_Model):
 
     length_unit: Literal["m", "mm"] = "mm"
     solver_iterations: int | None = Field(None, ge=1, le=10000)
+    surface: SurfaceSolverConfig | None = Field(
+        None,
+        description=(
+            "cheaper solver settings while the part's tip rests on the hole's top face (search); "
+            "the full settings apply once the tip face can reach into the bore. null: full throughout"
+        ),
+    )
     contact_erp: FiniteFloat | None = Field(None, gt=0, le=1)
     contact_slop_m: NonNegFloat | None = None
     contact_breaking_threshold: PositiveFloat | None = None

@@ -23,6 +23,9 @@ physics:                            # assumption: all of it; unset keys take the
   length_unit: mm                   # assumption: Bullet's margins are 0.001 world units; in mm they are 1 µm (DESIGN §3)
   substeps: 1                       # assumption: sub-stepping cost proportionally and bought nothing (DESIGN §3)
   contact_breaking_threshold: 1.0e-4  # assumption: sim units (0.1 µm here). The world default 0.02 (20 µm, the whole clearance) keeps chamfer contacts alive in the bore: the peg jammed 0.5 mm deep, 0/3 oracle; 1e-4 gave 3/3. Resting contact hops more at 1e-4 (docs/physics.md)
+  surface:                          # assumption: cheaper solver while the tip face rests on the block's top face (the full 500 iterations + SAT apply once the tip face is within 0.1 mm of reaching into the bore)
+    solver_iterations: 20           # assumption: that sticking many-point contact never converges, so it ran all 500 (1.7 ms a step); 20 kept 20/20 oracle and the touch-down-limited penetration (docs/physics.md)
+    enable_sat: false               # assumption: SAT against the 192-vertex chamfer hull doubled the step cost there
 
 robot:
   model: xarm6                      # assumption: a six-DOF arm like the paper's; the xArm6 ships with pybullet_data

@@ -26,13 +26,24 @@ import numpy as np
 from stiffrl.config import Task
 from stiffrl.control.admittance import AdmittanceModel
 from stiffrl.control.dob import JointPDDOB, PDDOBParams
-from stiffrl.control.kinematics import IKError, ik_solve, ik_step, rot_x, rotvec_to_matrix
+from stiffrl.control.kinematics import IKError, ik_solve, ik_step, rot_x, rotvec_to_matrix, rotvec_times_floats
 from stiffrl.control.trajectory import LinearDescent
 from stiffrl.sim.cell import AssemblyCell
 from stiffrl.sim.sensor import WristSensor
 
 #: Failure reasons an episode can end with (``None`` while running or on success).
 FAILURE_REASONS = ("force", "torque", "lateral", "timeout", "unreachable", "unstable", "error")
+
+#: The part's tip is "on the top face" (the cell's surface solver setting) while its centre is less
+#: than this far below the hole's top face (m) and its tip face cannot reach into the bore: farther
+#: from the hole axis than the bore radius minus the tip-face radius plus ``SURFACE_MARGIN_M``.
+#: Everything else (the chamfer on the rim, the part in the bore) runs the full solver count.
+SURFACE_DEPTH_M = 50e-6
+SURFACE_MARGIN_M = 0.1e-3
+
+#: A reported contact depth beyond this (m) that also sets a new episode maximum is checked against
+#: the geometry of the poses (``max_penetration_geometric_m``).
+CHECK_PENETRATION_M = 1e-6
 
 
 @dataclass
@@ -67,6 +78,7 @@ class EpisodeSummary:
     peak_contact_force_N: float = 0.0
     peak_force_raw_N: float = 0.0
     max_penetration_m: float = 0.0
+    max_penetration_geometric_m: float | None = None
     switches: int = 0
     detail: str = ""
 
@@ -139,11 +151,15 @@ class Episode:
     Args:
         task: the validated task.
         record: keep the 1 kHz traces (for rollouts/evaluation; training does not need them).
+        diagnostics: sum the true contact wrench every tick (peak contact force, reported and
+            geometric penetration, the ``contact_wrench`` trace). It does not change the dynamics;
+            training turns it off (≈60 µs a tick) and leaves those fields at 0 / ``None``.
     """
 
-    def __init__(self, task: Task, record: bool = False) -> None:
+    def __init__(self, task: Task, record: bool = False, diagnostics: bool = True) -> None:
         self.task = task
         self.record = record
+        self.diagnostics = diagnostics or record
         self.cell = AssemblyCell(task)
         self.dt = task.dt
         self.ticks_per_action = task.ticks_per_action
@@ -154,6 +170,10 @@ class Episode:
         self.tare_ticks = max(1, min(self.settle_ticks, round(task.sensor.tare_s / self.dt)))
         self.filter_len = max(1, round(term.limit_filter_ms * 1e-3 / self.dt))
         self.nominal_hole = np.asarray(self.cell.nominal_hole_top, dtype=float)
+        peg = self.cell.peg_geometry
+        self._surface_radius = (
+            self.cell.hole_geometry.radius_m - (peg.radius_m - peg.tip_chamfer_m) + SURFACE_MARGIN_M
+        )
         self.trace: Trace | None = None
         self.summary = EpisodeSummary()
         self.done = True
@@ -241,8 +261,11 @@ class Episode:
         self.x_traj = self.start.copy()
         self.lateral_anchor = np.zeros(2)
         self.f_held = np.zeros(6)
-        self.fbuf = np.zeros((self.filter_len, 6))
-        self.fbuf_sum = np.zeros(6)
+        self.fbuf = [[0.0] * 6 for _ in range(self.filter_len)]
+        self.fbuf_sum = [0.0] * 6
+        self.r0_flat = tuple(float(v) for v in self.r0.reshape(-1))
+        self._zero6 = np.zeros(6)
+        self._pen_checked = 0.0
         self._settle(q0)
         self.pz_initial = float(self.tip[2] - self.nominal_hole[2])
 
@@ -312,16 +335,17 @@ class Episode:
         cell, term = self.cell, self.task.termination
         t = self.t
         # --- reference and admittance (ZOH: update every adm_ticks, hold between)
-        self.traj.position(t, out=self.x_traj)
+        x_traj = self.traj.position(t, out=self.x_traj)
         if self.tick % self.adm_ticks == 0:
             self.f_held[:] = self.wrench
             self.adm.update(self.f_held, t)
-        xa = self.adm.x
+        xa0, xa1, xa2, xa3, xa4, xa5 = self.adm.x.tolist()
+        anchor = self.lateral_anchor
         x_cmd = self.x_cmd
-        x_cmd[0] = self.x_traj[0] + self.lateral_anchor[0] + xa[0]
-        x_cmd[1] = self.x_traj[1] + self.lateral_anchor[1] + xa[1]
-        x_cmd[2] = self.x_traj[2] + xa[2]
-        r_cmd = rotvec_to_matrix(xa[3:]) @ self.r0
+        x_cmd[0] = x_traj[0] + anchor[0] + xa0
+        x_cmd[1] = x_traj[1] + anchor[1] + xa1
+        x_cmd[2] = x_traj[2] + xa2
+        r_cmd = rotvec_times_floats(xa3, xa4, xa5, self.r0_flat)
         # --- one Newton step from the measured q with the Jacobian already at hand
         q, qd = self._q, self._qd
         try:
@@ -330,7 +354,7 @@ class Episode:
             self._finish("unreachable", detail="singular Jacobian")
             return
         tau = self.pd.step(self.q_cmd, q, qd)
-        if not math.isfinite(float(tau.sum())):
+        if not math.isfinite(math.fsum(tau.tolist())):
             self._finish("unstable", detail="non-finite joint torque")
             return
         cell.step(tau)
@@ -340,51 +364,77 @@ class Episode:
         q, qd = cell.read_joints()
         self._q, self._qd = q, qd
         self._sense(q)
-        w = self.wrench
-        if not math.isfinite(float(w.sum()) + float(q.sum())):
+        w0, w1, w2, w3, w4, w5 = wl = self.wrench.tolist()
+        if not math.isfinite(w0 + w1 + w2 + w3 + w4 + w5 + math.fsum(q.tolist())):
             self._finish("unstable", detail="non-finite state")
             return
+        # 10 ms running mean of the reading (ring buffer of plain floats)
         slot = self.tick % self.filter_len
-        self.fbuf_sum += w - self.fbuf[slot]
-        self.fbuf[slot] = w
-        mean = self.fbuf_sum / self.filter_len
-        f_mean = math.sqrt(mean[0] ** 2 + mean[1] ** 2 + mean[2] ** 2)
-        m_mean = math.sqrt(mean[3] ** 2 + mean[4] ** 2 + mean[5] ** 2)
-        f_raw = math.sqrt(w[0] ** 2 + w[1] ** 2 + w[2] ** 2)
+        old, acc = self.fbuf[slot], self.fbuf_sum
+        for j in range(6):
+            acc[j] += wl[j] - old[j]
+        self.fbuf[slot] = wl
+        inv_n = 1.0 / self.filter_len
+        f_mean = inv_n * math.sqrt(acc[0] * acc[0] + acc[1] * acc[1] + acc[2] * acc[2])
+        m_mean = inv_n * math.sqrt(acc[3] * acc[3] + acc[4] * acc[4] + acc[5] * acc[5])
+        f_raw = math.sqrt(w0 * w0 + w1 * w1 + w2 * w2)
         s = self.summary
-        s.peak_force_N = max(s.peak_force_N, f_mean)
-        s.peak_torque_Nm = max(s.peak_torque_Nm, m_mean)
-        s.peak_force_raw_N = max(s.peak_force_raw_N, f_raw)
+        if f_mean > s.peak_force_N:
+            s.peak_force_N = f_mean
+        if m_mean > s.peak_torque_Nm:
+            s.peak_torque_Nm = m_mean
+        if f_raw > s.peak_force_raw_N:
+            s.peak_force_raw_N = f_raw
         part_tip = cell.part_tip()
-        contact, n_contacts, pen = cell.contact_wrench(part_tip)
-        if n_contacts:
-            fc = math.sqrt(contact[0] ** 2 + contact[1] ** 2 + contact[2] ** 2)
-            s.peak_contact_force_N = max(s.peak_contact_force_N, fc)
-            s.max_penetration_m = max(s.max_penetration_m, pen)
+        hole = self.true_hole
+        rx, ry, rz = part_tip[0] - hole[0], part_tip[1] - hole[1], part_tip[2] - hole[2]
+        lateral_true = math.hypot(rx, ry)
+        cell.set_surface_contact(rz > -SURFACE_DEPTH_M and lateral_true > self._surface_radius)
+        contact = self._zero6
+        if self.diagnostics:
+            contact = self._contact_diagnostics(part_tip)
         if s.t_contact is None and f_raw > term.contact_threshold_N:
             s.t_contact = t
-        rel = part_tip - self.true_hole
-        lateral_true = math.hypot(rel[0], rel[1])
-        if s.t_search_end is None and rel[2] < -term.search_depth_mm * 1e-3:
+        if s.t_search_end is None and rz < -term.search_depth_mm * 1e-3:
             s.t_search_end = t
         if self.trace is not None:
-            self._record(t, rel, contact)
+            self._record(t, part_tip - hole, contact)
         # --- termination
         if f_mean > term.force_limit_N:
             self._finish("force", detail=f"10 ms-mean |F| {f_mean:.1f} N")
         elif m_mean > term.torque_limit_Nm:
             self._finish("torque", detail=f"10 ms-mean |τ| {m_mean:.2f} Nm")
-        elif rel[2] < -term.success_depth_mm * 1e-3 and lateral_true < term.success_lateral_mm * 1e-3:
+        elif rz < -term.success_depth_mm * 1e-3 and lateral_true < term.success_lateral_mm * 1e-3:
             s.t_insert_end = t
             if s.t_search_end is None:
                 s.t_search_end = t
             self._finish(None)
         else:
-            tip_rel = self.tip - self.nominal_hole
-            if math.hypot(tip_rel[0], tip_rel[1]) > term.lateral_limit_mm * 1e-3:
+            tip, nominal = self.tip, self.nominal_hole
+            if math.hypot(tip[0] - nominal[0], tip[1] - nominal[1]) > term.lateral_limit_mm * 1e-3:
                 self._finish("lateral", detail="tip beyond the lateral limit")
-            elif rel[2] < -cell.depth_limit_m:
+            elif rz < -cell.depth_limit_m:
                 self._finish("lateral", detail="part below the hole's depth (outside the hole)")
+
+    def _contact_diagnostics(self, part_tip: np.ndarray) -> np.ndarray:
+        """True contact wrench at the part tip; peak contact force and penetration (reported, and
+        geometric wherever the reported depth sets a new maximum beyond ``CHECK_PENETRATION_M``)."""
+        s = self.summary
+        contact, n_contacts, pen = self.cell.contact_wrench(part_tip)
+        if n_contacts:
+            fc = math.sqrt(contact[0] ** 2 + contact[1] ** 2 + contact[2] ** 2)
+            if fc > s.peak_contact_force_N:
+                s.peak_contact_force_N = fc
+            if s.max_penetration_geometric_m is None:
+                s.max_penetration_geometric_m = 0.0
+            if pen > s.max_penetration_m:
+                s.max_penetration_m = pen
+            if pen > CHECK_PENETRATION_M and pen > self._pen_checked + 0.5 * CHECK_PENETRATION_M:
+                self._pen_checked = pen
+                geo = self.cell.geometric_overlap()
+                if geo > s.max_penetration_geometric_m:
+                    s.max_penetration_geometric_m = geo
+        return contact
 
     def _record(self, t: float, rel: np.ndarray, contact: np.ndarray) -> None:
         tr = self.trace

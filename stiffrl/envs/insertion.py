@@ -55,7 +55,9 @@ class InsertionEnv(gym.Env[np.ndarray, np.int64]):
 
     **Info**: ``t`` (simulated s), ``k_index``, ``contact`` (bool), ``t_contact``, ``t_search_end``,
     ``t_insert_end``, ``peak_force_N``, ``peak_torque_Nm`` (10 ms means of the F/T reading),
-    ``peak_contact_force_N`` (raw true contact), ``max_penetration_m``, ``failure_reason``,
+    ``peak_contact_force_N`` (raw true contact), ``max_penetration_m`` (deepest reported contact
+    point), ``max_penetration_geometric_m`` (the poses' overlap where the reported depth peaked; these
+    three need ``diagnostics``, on unless training), ``failure_reason``,
     ``success``, and the privileged ground truth ``part_tip_rel_hole_m`` (3,) and ``hole_error_m``
     (2,) for oracles and analysis — not part of the observation.
 
@@ -68,9 +70,9 @@ class InsertionEnv(gym.Env[np.ndarray, np.int64]):
 
     metadata = {"render_modes": []}  # noqa: RUF012 - gymnasium's contract
 
-    def __init__(self, task: Task | str | Path, record: bool = False) -> None:
+    def __init__(self, task: Task | str | Path, record: bool = False, diagnostics: bool = True) -> None:
         self.task = task if isinstance(task, Task) else load_task(task)
-        self.episode = Episode(self.task, record=record)
+        self.episode = Episode(self.task, record=record, diagnostics=diagnostics)
         self.action_space = spaces.Discrete(self.task.n_actions)
         self.observation_space = spaces.Box(-np.inf, np.inf, shape=(8,), dtype=np.float32)
         self._obs = np.zeros(8, dtype=np.float32)
@@ -137,6 +139,7 @@ class InsertionEnv(gym.Env[np.ndarray, np.int64]):
             "peak_torque_Nm": s.peak_torque_Nm,
             "peak_contact_force_N": s.peak_contact_force_N,
             "max_penetration_m": s.max_penetration_m,
+            "max_penetration_geometric_m": s.max_penetration_geometric_m,
             "failure_reason": s.failure_reason,
             "success": s.success,
             "steps": ep.steps if hasattr(ep, "steps") else 0,
@@ -152,6 +155,6 @@ class InsertionEnv(gym.Env[np.ndarray, np.int64]):
         return info
 
 
-def make_env(task: Task | str | Path, record: bool = False) -> InsertionEnv:
-    """The env for a task file or a validated task."""
-    return InsertionEnv(task, record=record)
+def make_env(task: Task | str | Path, record: bool = False, diagnostics: bool = True) -> InsertionEnv:
+    """The env for a task file or a validated task (``diagnostics``: see :class:`Episode`)."""
+    return InsertionEnv(task, record=record, diagnostics=diagnostics)

@@ -10,7 +10,8 @@ Layout, schema version 1 (documented in the README, "Results files")::
                                (str, "" on success), steps, t_end_s, t_contact_s, t_search_end_s,
                                t_insert_end_s, search_time_s, insert_time_s, execution_time_s (NaN
                                where undefined), peak_force_N, peak_torque_Nm, peak_contact_force_N,
-                               max_penetration_m, switches, offset_mm (n, 2), hole_error_mm (n, 2),
+                               max_penetration_m, max_penetration_geometric_m (NaN: not
+                               checked), switches, offset_mm (n, 2), hole_error_mm (n, 2),
                                tilt_deg, episode_seed
     /episodes/<i:06d>/actions  (steps,) int16 — the stiffness index chosen at each agent step
     /episodes/<i:06d>/traces/<channel>   1 kHz traces (optional), units in each dataset's "units"
@@ -64,6 +65,7 @@ SUMMARY_FLOAT_FIELDS = (
     "peak_torque_Nm",
     "peak_contact_force_N",
     "max_penetration_m",
+    "max_penetration_geometric_m",
     "tilt_deg",
 )
 

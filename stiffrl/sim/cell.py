@@ -68,11 +68,23 @@ class AssemblyCell:
         )
         self.peg_mass = geo.peg_mass_kg
         self.peg_inertia = self.peg_geometry.inertia_diagonal_kg_m2(geo.peg_mass_kg)
+        self.hole_geometry = scene.HoleGeometry(
+            geo.hole_diam_m,
+            geo.hole_depth_mm * 1e-3,
+            geo.hole_wall_mm * 1e-3,
+            geo.hole_sides,
+            geo.hole_edge_chamfer_mm * 1e-3,
+        )
         self.nominal_hole_top = np.asarray(geo.hole_position_m, dtype=float)
         self.depth_limit_m = geo.hole_depth_mm * 1e-3
         self.tool = ToolSpec(tcp_xyz=(0.0, 0.0, task.robot.tool_offset_mm * 1e-3))
         self.home_q = np.asarray(HOME_Q, dtype=float)
         self.client = world.connect(self.settings)
+        surface = task.physics.surface
+        full = (self.settings.num_solver_iterations, self.settings.enable_sat)
+        #: (solver iterations, SAT) in the bore and on the top face (see :meth:`set_surface_contact`)
+        self.solver_modes = (full, full if surface is None else (surface.solver_iterations, surface.enable_sat))
+        self._surface = False
         self._build_robot()
         self.chain: SerialChain = self.robot.chain
         self._q = np.zeros(6)
@@ -99,6 +111,7 @@ class AssemblyCell:
         c = self.client
         p.resetSimulation(physicsClientId=c)
         world.apply_settings(c, self.settings)
+        self._surface = False
         self.robot.reload()
         geo = self.task.geometry
         s = self.settings
@@ -182,6 +195,24 @@ class AssemblyCell:
         self.grasp.apply()
         p.stepSimulation(physicsClientId=self.client)
 
+    def set_surface_contact(self, surface: bool) -> None:
+        """Use the top-face solver settings (the task's ``physics.surface``) or the full ones from
+        the next step on.
+
+        The part's tip resting on the block's top face is a many-point, sticking contact that never
+        meets the solver's residual threshold, so every step runs all iterations, and SAT against the
+        chamfer hull costs as much again; the accuracy that needs them (jams, µm wall penetration)
+        is at the rim and in the bore. The episode decides from the true part pose. A no-op when
+        nothing changes.
+        """
+        if surface == self._surface:
+            return
+        self._surface = surface
+        iterations, sat = self.solver_modes[1 if surface else 0]
+        p.setPhysicsEngineParameter(
+            numSolverIterations=iterations, enableSAT=int(sat), physicsClientId=self.client
+        )
+
     @property
     def grasp_wrench(self) -> np.ndarray:
         """The grasp's wrench on the part at the last step (N, Nm about :attr:`grasp_point`)."""
@@ -203,6 +234,16 @@ class AssemblyCell:
         """True contact wrench of the environment on the part about ``about`` (N, Nm), the number
         of contact points and the deepest reported penetration (m)."""
         return contact_mod.contact_wrench(self.client, self.peg, self.hole, about, self.units)
+
+    def geometric_overlap(self, n_samples: int = 240) -> float:
+        """Interpenetration of part and hole from their poses alone (m): the ground truth for a
+        reported contact depth (:func:`stiffrl.sim.contact.peg_hole_overlap_m`; ≈3.5 ms a call)."""
+        com, quat = p.getBasePositionAndOrientation(self.peg, physicsClientId=self.client)
+        axis = np.asarray(p.getMatrixFromQuaternion(quat)).reshape(3, 3)[:, 2]
+        tip = np.asarray(com) / self.units.length - self.com_from_tip * axis
+        return contact_mod.peg_hole_overlap_m(
+            self.peg_geometry, tip, axis, self.hole_geometry, self.hole_top, n_samples=n_samples
+        )
 
     def mass_matrix(self, q: np.ndarray) -> np.ndarray:
         """Joint-space mass matrix of the arm (kg·m²)."""

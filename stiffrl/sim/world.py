@@ -57,7 +57,11 @@ class PhysicsSettings:
             default of 0.001 simulator units (1 mm in a metre world, 1 µm in a millimetre world).
             Box and cylinder margins round their edges; convex hulls grow by it.
         enable_sat: use the separating-axis test for convex polyhedra (boxes, hulls with
-            ``URDF_INITIALIZE_SAT_FEATURES``) globally.
+            ``URDF_INITIALIZE_SAT_FEATURES``) globally. In the millimetre world the contact checks
+            pass without it too, but in episodes the chamfered peg entering the bore penetrated
+            5.8 µm without SAT against 1.2 µm with it (docs/physics.md); SAT between the 192-vertex
+            chamfer hull and each wall box doubles the cost of a step on the top face, which is why
+            a task's ``physics.surface`` may turn it off there.
         use_split_impulse: resolve penetration in a separate position pass instead of adding energy.
         gravity_m_s2: gravity vector in the world frame (m/s²).
         deterministic_overlapping_pairs: sort the broadphase pairs so that runs repeat exactly.
