@@ -6,13 +6,15 @@ stderr naming the file, the field and the reason — never a traceback.
 
 from __future__ import annotations
 
+import contextlib
 import functools
 import json
 import sys
-from collections.abc import Callable
+from collections.abc import Callable, Iterator
 from pathlib import Path
 from typing import Annotated, Any, TypeVar
 
+import numpy as np
 import typer
 from rich.console import Console
 
@@ -44,7 +46,7 @@ def user_errors(fn: F) -> F:
         try:
             return fn(*args, **kwargs)
         except (TaskError, UsageError) as exc:
-            err_console.print(f"error: {exc}", markup=False, highlight=False, soft_wrap=True)
+            err_console.print(f"error: {exc}", markup=False, emoji=False, highlight=False, soft_wrap=True)
             raise typer.Exit(code=2) from None
 
     return wrapper  # type: ignore[return-value]
@@ -335,6 +337,7 @@ def bench_cmd(
     t.add_row(
         "whole episode (median)", f"{res['rtf_episode']:.2f}×", "", f"{100 * res['physics_share']:.0f} %"
     )
+    t.add_row("whole episode, training loop (median)", f"{res['rtf_episode_training']:.2f}×", "", "")
     console.print(t)
     console.print(
         f"{res['us_per_tick']:.0f} µs per 1 ms tick, of which {res['us_physics_per_tick']:.0f} µs in "
@@ -479,6 +482,332 @@ def plot_learning_curve(
         plots.learning_curve(path, target, window=window)
     except TrainLogError as exc:
         raise UsageError(str(exc)) from None
+    console.print(f"wrote {target}")
+
+
+# ------------------------------------------------------------------------------ evaluation suite
+@contextlib.contextmanager
+def _results_errors(option: str = "") -> Iterator[None]:
+    """Turn a bad results file (missing, not stiffrl's, wrong kind …) into a :class:`UsageError`."""
+    from stiffrl.io.results import ResultsFileError
+
+    try:
+        yield
+    except ResultsFileError as exc:
+        raise UsageError(f"{option}: {exc}" if option else str(exc)) from None
+
+
+def _required(value: Any, option: str, what: str) -> Any:
+    if value is None:
+        raise UsageError(f"{option}: required ({what})")
+    return value
+
+
+def _workers(workers: int | None) -> int:
+    from stiffrl.experiments.rollout import default_workers
+
+    return default_workers() if workers is None else workers
+
+
+def _fmt(v: float | None, digits: int = 3) -> str:
+    return "—" if v is None else f"{v:.{digits}f}"
+
+
+def _print_eval_summary(summary: dict[str, Any], records: list[Any], title: str) -> None:
+    """The evaluation table: success, mean / median / max of times and peaks, failures by reason."""
+    from rich.table import Table
+
+    from stiffrl.experiments.evaluate import metric_rows
+
+    t = Table(title=title)
+    t.add_column("metric")
+    t.add_column("mean", justify="right")
+    t.add_column("median", justify="right")
+    t.add_column("max", justify="right")
+    n = summary["episodes"]
+    rate = summary["success_rate"]
+    t.add_row("episodes", str(n), "", "")
+    t.add_row(
+        "success", f"{summary['successes']} ({_fmt(None if rate is None else 100 * rate, 1)} %)", "", ""
+    )
+    for row in metric_rows(records):
+        t.add_row(
+            f"{row.label} ({row.unit})",
+            _fmt(row.mean, row.digits),
+            _fmt(row.median, row.digits),
+            _fmt(row.max, row.digits),
+        )
+    for reason, count in sorted(summary["failures"].items()):
+        t.add_row(f"failed: {reason}", f"{count} ({100 * count / max(n, 1):.1f} %)", "", "")
+    console.print(t)
+
+
+PolicyOpt = Annotated[
+    str | None,
+    typer.Option(
+        "--policy", help="Required: oracle, random, fixed:NAME, or a policy file (RUN_DIR/best.pt)."
+    ),
+]
+WorkersOpt = Annotated[
+    int | None, typer.Option(min=1, help="Parallel processes (default: the CPUs this process may use).")
+]
+
+
+@app.command()
+@user_errors
+def evaluate(
+    task: TaskArg,
+    policy: PolicyOpt = None,
+    episodes: Annotated[int, typer.Option(min=1, help="Number of episodes.")] = 10,
+    seed: Annotated[int, typer.Option(help="Run seed; episode i is seeded from (seed, i).")] = 0,
+    out: Annotated[
+        Path | None, typer.Option(help="Required: results file (HDF5), written atomically.")
+    ] = None,
+    offset_mm: OffsetOpt = None,
+    tilt_deg: TiltOpt = None,
+    workers: WorkersOpt = None,
+    traces: Annotated[bool, typer.Option(help="Store the 1 kHz traces in --out.")] = True,
+    as_json: Annotated[bool, typer.Option("--json", help="Print the summary as JSON (as rollout).")] = False,
+) -> None:
+    """Evaluate a policy: run episodes in parallel, write results (with traces) and a summary table.
+
+    Ctrl-C writes the finished episodes to --out and exits 130.
+    """
+    from stiffrl.experiments import rollout as ro
+
+    policy = _required(policy, "--policy", "oracle, random, fixed:NAME or RUN_DIR/best.pt")
+    out = _required(out, "--out", "the results file to write")
+    t = load_task(task)
+    _policy_arg(t, policy)
+    n_workers = _workers(workers)
+    jobs = ro.make_jobs(seed, episodes, _reset_options(offset_mm, tilt_deg))
+    records = _run_and_save(t, task, policy, jobs, n_workers, out, traces, "evaluate", seed)
+    summary = ro.summarise(records)
+    if as_json:
+        sys.stdout.write(json.dumps(summary, indent=1) + "\n")
+        return
+    _print_eval_summary(
+        summary, records, f"{t.name}: {policy}, {episodes} episodes, seed {seed}, {n_workers} workers"
+    )
+    console.print(f"wrote {out}")
+
+
+def _grid_json(grid: np.ndarray) -> list[list[float | None]]:
+    return [[None if not np.isfinite(v) else float(v) for v in row] for row in np.asarray(grid, dtype=float)]
+
+
+@app.command("sweep-offsets")
+@user_errors
+def sweep_offsets(
+    task: TaskArg,
+    policy: PolicyOpt = None,
+    x_mm: Annotated[
+        str | None,
+        typer.Option("--x-mm", help="Required: start offsets in x, START:STOP:STEP (mm, STOP included)."),
+    ] = None,
+    y_mm: Annotated[
+        str | None,
+        typer.Option("--y-mm", help="Required: start offsets in y, START:STOP:STEP (mm, STOP included)."),
+    ] = None,
+    episodes_per_cell: Annotated[int, typer.Option(min=1, help="Episodes in each cell.")] = 1,
+    seed: Annotated[int, typer.Option(help="Run seed; episode i is seeded from (seed, i).")] = 0,
+    tilt_deg: TiltOpt = None,
+    workers: WorkersOpt = None,
+    out: Annotated[Path | None, typer.Option(help="Required: sweep file (HDF5), written atomically.")] = None,
+    png: Annotated[Path | None, typer.Option(help="Heatmap PNG (default: --out with .png).")] = None,
+    resume: Annotated[
+        bool, typer.Option(help="Run only the cells --out lacks (same task, policy, seed and grid).")
+    ] = False,
+    as_json: Annotated[bool, typer.Option("--json", help="Print the grid as JSON.")] = False,
+) -> None:
+    """Success rate over a grid of start offsets; a sweep file and a heatmap PNG.
+
+    The file is saved after each completed cell: Ctrl-C keeps the finished cells, and --resume
+    runs only the rest (the result equals an uninterrupted sweep).
+    """
+    from stiffrl import plots
+    from stiffrl.experiments import evaluate as ev
+    from stiffrl.experiments import rollout as ro
+    from stiffrl.io.results import Sweep, read_sweep, write_sweep
+
+    policy = _required(policy, "--policy", "oracle, random, fixed:NAME or RUN_DIR/best.pt")
+    x_text = _required(x_mm, "--x-mm", "START:STOP:STEP in mm")
+    y_text = _required(y_mm, "--y-mm", "START:STOP:STEP in mm")
+    out = _required(out, "--out", "the sweep file to write")
+    try:
+        xs, ys = ev.parse_range(x_text, "--x-mm"), ev.parse_range(y_text, "--y-mm")
+    except ValueError as exc:
+        raise UsageError(str(exc)) from None
+    t = load_task(task)
+    _policy_arg(t, policy)
+    options = _reset_options(None, tilt_deg)
+    plan = ev.SweepPlan(xs, ys, episodes_per_cell, seed, options)
+    n_workers = _workers(workers)
+    attrs = {
+        "stiffrl_version": __version__,
+        "task_name": t.name,
+        "task_file": str(task),
+        "task_yaml": t.to_yaml(),
+        "seed": seed,
+        "policy": policy,
+        "workers": n_workers,
+        "reset_options": json.dumps(options, sort_keys=True),
+    }
+    done: list[Any] = []
+    if resume and out.exists():
+        with _results_errors("--resume"):
+            existing = read_sweep(out)
+        why = ev.resume_mismatch(existing, attrs, plan)
+        if why is not None:
+            raise UsageError(f"--resume: {out}: {why}; give another --out or drop --resume")
+        done = existing.episodes
+
+    def save(records: list[Any]) -> None:
+        write_sweep(out, Sweep(attrs, np.array(xs), np.array(ys), episodes_per_cell, records))
+
+    n_cells = len(plan.cells)
+    todo = n_cells - len(plan.complete_cells(done))
+    with _progress() as bar:
+        tid = bar.add_task("sweep", total=todo * episodes_per_cell, status="")
+        successes = 0
+
+        def on_result(rec: Any) -> None:
+            nonlocal successes
+            successes += bool(rec.summary.get("success"))
+            bar.update(tid, advance=1, status=f"{successes} ok")
+
+        try:
+            records = ev.run_sweep(t, policy, plan, n_workers, done=done, save=save, on_result=on_result)
+        except KeyboardInterrupt as exc:
+            cells = len(plan.complete_cells(getattr(exc, "partial", [])))
+            err_console.print(
+                f"interrupted: {cells} of {n_cells} cells saved to {out}; continue with --resume"
+            )
+            raise typer.Exit(code=130) from None
+    save(records)
+    sweep = Sweep(attrs, np.array(xs), np.array(ys), episodes_per_cell, records)
+    png_path = png or out.with_suffix(".png")
+    plots.sweep_heatmap(sweep, png_path)
+    grids = sweep.grids()
+    if as_json:
+        overall = {k: v for k, v in ro.summarise(records).items() if k != "results"}
+        data = {
+            "x_mm": list(xs),
+            "y_mm": list(ys),
+            "episodes_per_cell": episodes_per_cell,
+            "success_rate": _grid_json(grids["success_rate"]),
+            "episodes": grids["episodes"].tolist(),
+            "mean_time_s": _grid_json(grids["mean_time_s"]),
+            "overall": overall,
+        }
+        sys.stdout.write(json.dumps(data, indent=1) + "\n")
+        return
+    from rich.table import Table
+
+    table = Table(title=f"{t.name}: {policy}, success rate (%), {episodes_per_cell} episodes per cell")
+    table.add_column("Δy \\ Δx (mm)")
+    for x in xs:
+        table.add_column(f"{x:g}", justify="right")
+    for iy in reversed(range(len(ys))):
+        rate = grids["success_rate"][iy]
+        table.add_row(f"{ys[iy]:g}", *("—" if np.isnan(r) else f"{100 * r:.0f}" for r in rate))
+    console.print(table)
+    if todo < n_cells:
+        console.print(f"resumed: {n_cells - todo} cells from {out}, {todo} run now")
+    console.print(f"wrote {out} and {png_path}")
+
+
+@app.command()
+@user_errors
+def histogram(
+    files: Annotated[list[Path], typer.Argument(help="Results files (evaluate, rollout or sweep).")],
+    out: Annotated[Path | None, typer.Option(help="PNG to write (default: FILE-hist.png).")] = None,
+    labels: Annotated[
+        str | None, typer.Option(help="Comma-separated labels, one per file (default: file names).")
+    ] = None,
+    overlay: Annotated[bool, typer.Option(help="All files in one panel instead of side by side.")] = False,
+    bins: Annotated[int | None, typer.Option(min=1, help="Number of bins (default: automatic).")] = None,
+) -> None:
+    """Execution-time histograms of the successful episodes: total and per phase, mean and median."""
+    from stiffrl import plots
+
+    names = None
+    if labels is not None:
+        names = [s.strip() for s in labels.split(",")]
+        if len(names) != len(files) or not all(names):
+            raise UsageError(f"--labels {labels!r}: give {len(files)} non-empty labels, one per file")
+    target = out or files[0].with_name(f"{files[0].stem}-hist.png")
+    with _results_errors():
+        datasets = plots.time_histograms(files, target, labels=names, overlay=overlay, bins=bins)
+    for label, times, n in datasets:
+        total = times.get("total", [])
+        phases = ", ".join(f"{k} {np.mean(v):.3f} s" for k, v in times.items() if k != "total" and v)
+        stats = (
+            f"mean {np.mean(total):.3f} s, median {np.median(total):.3f} s ({phases})"
+            if total
+            else "no successes"
+        )
+        console.print(f"{label}: {len(total)}/{n} successful; {stats}")
+    console.print(f"wrote {target}")
+
+
+@plot_app.command("response")
+@user_errors
+def plot_response(
+    results: Annotated[Path, typer.Argument(help="A results file with traces (evaluate, rollout).")],
+    episode: Annotated[int, typer.Option(help="Episode index in the file (0-based).")] = 0,
+    out: Annotated[Path | None, typer.Option(help="PNG to write (default: FILE-response-I.png).")] = None,
+) -> None:
+    """The paper's eight-panel response of one episode, the chosen stiffness as background."""
+    from stiffrl import plots
+
+    target = out or results.with_name(f"{results.stem}-response-{episode}.png")
+    with _results_errors():
+        plots.response(results, episode, target)
+    console.print(f"wrote {target}")
+
+
+@plot_app.command("actions")
+@user_errors
+def plot_actions(
+    results: Annotated[Path, typer.Argument(help="A results file with traces (evaluate, rollout).")],
+    out: Annotated[Path | None, typer.Option(help="PNG to write (default: FILE-actions.png).")] = None,
+    capture_radius_mm: Annotated[
+        float, typer.Option("--capture-radius-mm", min=0.0, help="Region half-width r about the hole axis.")
+    ] = 0.5,
+    frame: Annotated[
+        str,
+        typer.Option(help="nominal: tip from FK, from the nominal hole; true: part tip from the true hole."),
+    ] = "nominal",
+    as_json: Annotated[bool, typer.Option("--json", help="Print the region counts as JSON.")] = False,
+) -> None:
+    """The paper's action map: every agent step's stiffness at the tip's (x, y); counts per region."""
+    from rich.table import Table
+
+    from stiffrl import plots
+    from stiffrl.experiments.evaluate import FRAMES, REGIONS
+
+    if frame not in FRAMES:
+        raise UsageError(f"--frame {frame!r}: use one of {', '.join(FRAMES)}")
+    target = out or results.with_name(f"{results.stem}-actions.png")
+    with _results_errors():
+        amap = plots.action_map_plot(results, target, radius_mm=capture_radius_mm, frame=frame)
+    if as_json:
+        sys.stdout.write(json.dumps(amap.to_json(), indent=1) + "\n")
+        return
+    table = Table(
+        title=f"agent steps per region (r = {capture_radius_mm:g} mm, {frame} hole), {amap.episodes} episodes"
+    )
+    table.add_column("region")
+    for name in amap.names:
+        table.add_column(name, justify="right")
+    table.add_column("all", justify="right")
+    for region in REGIONS:
+        counts = amap.counts[region]
+        table.add_row(region, *(str(counts[n]) for n in amap.names), str(sum(counts.values())))
+    console.print(table)
+    if amap.skipped:
+        console.print(f"{amap.skipped} episodes without traces skipped")
     console.print(f"wrote {target}")
 
 

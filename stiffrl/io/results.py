@@ -18,6 +18,18 @@ Layout, schema version 1 (documented in the README, "Results files")::
                                attr: t [s], tip_pos [m], part_tip_pos [m], x_traj [m], x_adm [m, rad],
                                wrench [N, Nm], contact_wrench [N, Nm], q [rad], tau [Nm], k_index
 
+Optional /summary columns, present only when some episode has them: align_time_s (gear tasks),
+and in sweep files cell_ix, cell_iy (int32) and episode_index (int64).
+
+A **sweep** file (``kind = "sweep"``, same format and schema version) is a results file without
+traces, plus the grid (``docs/results-files.md``)::
+
+    /                          attrs as above, plus episodes_per_cell, nx, ny, reset_options (JSON)
+    /grid/x_mm (nx,), /grid/y_mm (ny,)      cell centres: start offsets from the nominal hole, mm
+    /grid/success_rate (ny, nx)             NaN where the cell has not been run
+    /grid/successes, /grid/episodes (ny, nx) int32
+    /grid/mean_time_s (ny, nx)              mean execution time of the successes, NaN where none
+
 Files are written whole to a temporary file in the same folder and renamed over the target, so a
 reader never sees a half-written file, and an interrupted run leaves the last complete version.
 """
@@ -70,6 +82,17 @@ SUMMARY_FLOAT_FIELDS = (
 )
 
 
+OPTIONAL_SUMMARY_FIELDS: dict[str, Any] = {
+    "align_time_s": np.float64,
+    "cell_ix": np.int32,
+    "cell_iy": np.int32,
+    "episode_index": np.int64,
+}
+"""/summary columns written only when some episode has the key (NaN or −1 where another lacks it)."""
+
+SWEEP_KIND = "sweep"
+
+
 class ResultsFileError(ValueError):
     """A file that is not a readable stiffrl results file; ``str()`` is the one-line reason."""
 
@@ -116,6 +139,13 @@ def _summary_columns(episodes: list[EpisodeRecord]) -> dict[str, np.ndarray]:
     }
     for name in SUMMARY_FLOAT_FIELDS:
         cols[name] = np.array([_nan(r.get(name)) for r in rows], dtype=float)
+    for name, dtype in OPTIONAL_SUMMARY_FIELDS.items():
+        if any(r.get(name) is not None for r in rows):
+            if np.issubdtype(dtype, np.floating):
+                cols[name] = np.array([_nan(r.get(name)) for r in rows], dtype=dtype)
+            else:
+                ints = [-1 if r.get(name) is None else int(r[name]) for r in rows]
+                cols[name] = np.array(ints, dtype=dtype)
     return cols
 
 
@@ -135,27 +165,32 @@ def write_results(path: str | Path, results: Results, traces: bool = True) -> No
     """
     with atomic_target(path) as tmp:
         with h5py.File(tmp, "w") as f:
-            f.attrs["format"] = FORMAT
-            f.attrs["schema_version"] = SCHEMA_VERSION
-            f.attrs.setdefault("created", _dt.datetime.now(_dt.UTC).isoformat(timespec="seconds"))
-            for k, v in results.attrs.items():
-                f.attrs[k] = _attr_value(v)
-            f.attrs["n_episodes"] = len(results.episodes)
-            summ = f.create_group("summary")
-            for name, col in _summary_columns(results.episodes).items():
-                if col.dtype == object:
-                    summ.create_dataset(name, data=col.astype(str).astype(object), dtype=h5py.string_dtype())
-                else:
-                    summ.create_dataset(name, data=col)
-            eps = f.create_group("episodes")
-            for i, ep in enumerate(results.episodes):
-                g = eps.create_group(f"{i:06d}")
-                g.create_dataset("actions", data=np.asarray(ep.actions, dtype=np.int16))
-                if traces and ep.traces is not None:
-                    tg = g.create_group("traces")
-                    for name, arr in ep.traces.items():
-                        ds = tg.create_dataset(name, data=arr, compression="lzf" if arr.size > 1024 else None)
-                        ds.attrs["units"] = TRACE_UNITS.get(name, "")
+            _write_into(f, results, traces)
+
+
+def _write_into(f: h5py.File, results: Results, traces: bool) -> None:
+    """Root attributes, /summary and /episodes of ``results`` into an open, empty file."""
+    f.attrs["format"] = FORMAT
+    f.attrs["schema_version"] = SCHEMA_VERSION
+    f.attrs.setdefault("created", _dt.datetime.now(_dt.UTC).isoformat(timespec="seconds"))
+    for k, v in results.attrs.items():
+        f.attrs[k] = _attr_value(v)
+    f.attrs["n_episodes"] = len(results.episodes)
+    summ = f.create_group("summary")
+    for name, col in _summary_columns(results.episodes).items():
+        if col.dtype == object:
+            summ.create_dataset(name, data=col.astype(str).astype(object), dtype=h5py.string_dtype())
+        else:
+            summ.create_dataset(name, data=col)
+    eps = f.create_group("episodes")
+    for i, ep in enumerate(results.episodes):
+        g = eps.create_group(f"{i:06d}")
+        g.create_dataset("actions", data=np.asarray(ep.actions, dtype=np.int16))
+        if traces and ep.traces is not None:
+            tg = g.create_group("traces")
+            for name, arr in ep.traces.items():
+                ds = tg.create_dataset(name, data=arr, compression="lzf" if arr.size > 1024 else None)
+                ds.attrs["units"] = TRACE_UNITS.get(name, "")
 
 
 def _open(path: Path) -> h5py.File:
@@ -182,26 +217,132 @@ def read_summary(path: str | Path) -> dict[str, np.ndarray]:
         return out
 
 
-def read_results(path: str | Path, traces: bool = True) -> Results:
-    """A whole results file (checked); the inverse of :func:`write_results`."""
+def _row(summary: dict[str, np.ndarray], i: int) -> dict[str, Any]:
+    row = {
+        k: (v[i].tolist() if np.ndim(v[i]) else v[i].item() if hasattr(v[i], "item") else v[i])
+        for k, v in summary.items()
+    }
+    row["failure_reason"] = row["failure_reason"] or None
+    return row
+
+
+def _episode(
+    f: h5py.File, summary: dict[str, np.ndarray], i: int, traces: bool, channels: Iterable[str] | None = None
+) -> EpisodeRecord:
+    g = f["episodes"][f"{i:06d}"]
+    tr = None
+    if traces and "traces" in g:
+        keep = None if channels is None else set(channels)
+        tr = {k: ds[()] for k, ds in g["traces"].items() if keep is None or k in keep}
+    return EpisodeRecord(_row(summary, i), g["actions"][()], tr)
+
+
+def read_results(path: str | Path, traces: bool = True, channels: Iterable[str] | None = None) -> Results:
+    """A whole results file (checked); the inverse of :func:`write_results`.
+
+    Args:
+        path: the file.
+        traces: read the episodes' traces (where stored).
+        channels: only these trace channels (default: all).
+    """
     path = Path(path)
     summary = read_summary(path)
     attrs = read_attrs(path)
     with _open(path) as f:
-        episodes = []
         n = int(f.attrs["n_episodes"])
-        for i in range(n):
-            g = f["episodes"][f"{i:06d}"]
-            row = {
-                k: (v[i].tolist() if np.ndim(v[i]) else v[i].item() if hasattr(v[i], "item") else v[i])
-                for k, v in summary.items()
-            }
-            row["failure_reason"] = row["failure_reason"] or None
-            tr = None
-            if traces and "traces" in g:
-                tr = {k: ds[()] for k, ds in g["traces"].items()}
-            episodes.append(EpisodeRecord(row, g["actions"][()], tr))
+        episodes = [_episode(f, summary, i, traces, channels) for i in range(n)]
     return Results(attrs, episodes)
+
+
+def read_episode(path: str | Path, index: int, traces: bool = True) -> EpisodeRecord:
+    """Episode ``index`` (0-based, file order) of a results file (checked).
+
+    Raises:
+        ResultsFileError: not a results file, or no such episode (one line naming the file).
+    """
+    path = Path(path)
+    summary = read_summary(path)
+    with _open(path) as f:
+        n = int(f.attrs["n_episodes"])
+        if not 0 <= index < n:
+            span = f"0–{n - 1}" if n else "none"
+            raise ResultsFileError(f"{path}: no episode {index} (the file has {n} episodes: {span})")
+        return _episode(f, summary, index, traces)
+
+
+def require_kind(path: str | Path, attrs: Mapping[str, Any], *kinds: str) -> None:
+    """Refuse a results file whose ``kind`` attribute is not one of ``kinds`` (one line)."""
+    kind = attrs.get("kind", "")
+    if kind not in kinds:
+        raise ResultsFileError(f"{path}: a {kind or 'kind-less'} results file; expected {' or '.join(kinds)}")
+
+
+# ---------------------------------------------------------------------------------------- sweeps
+@dataclass
+class Sweep:
+    """An offset sweep: a grid of start offsets, ``episodes_per_cell`` episodes in each cell.
+
+    Every episode's summary carries ``cell_ix``, ``cell_iy`` (its cell: ``x_mm[cell_ix]``,
+    ``y_mm[cell_iy]``) and ``episode_index`` (the run-wide index its seed came from). Cells not yet
+    run have no episodes.
+    """
+
+    attrs: dict[str, Any]
+    x_mm: np.ndarray
+    y_mm: np.ndarray
+    episodes_per_cell: int
+    episodes: list[EpisodeRecord] = field(default_factory=list)
+
+    def grids(self) -> dict[str, np.ndarray]:
+        """``success_rate``, ``successes``, ``episodes``, ``mean_time_s``, each (ny, nx)."""
+        shape = (len(self.y_mm), len(self.x_mm))
+        n = np.zeros(shape, dtype=np.int32)
+        ok = np.zeros(shape, dtype=np.int32)
+        t_sum = np.zeros(shape)
+        for ep in self.episodes:
+            s = ep.summary
+            iy, ix = int(s["cell_iy"]), int(s["cell_ix"])
+            n[iy, ix] += 1
+            if s.get("success"):
+                ok[iy, ix] += 1
+                t_sum[iy, ix] += _nan(s.get("execution_time_s"))
+        with np.errstate(invalid="ignore", divide="ignore"):
+            rate = np.where(n > 0, ok / np.maximum(n, 1), np.nan)
+            mean_t = np.where(ok > 0, t_sum / np.maximum(ok, 1), np.nan)
+        return {"success_rate": rate, "successes": ok, "episodes": n, "mean_time_s": mean_t}
+
+
+def write_sweep(path: str | Path, sweep: Sweep) -> None:
+    """Write a sweep file atomically: a results file of kind "sweep" (no traces) plus ``/grid``."""
+    attrs = {
+        **sweep.attrs,
+        "kind": SWEEP_KIND,
+        "episodes_per_cell": int(sweep.episodes_per_cell),
+        "nx": len(sweep.x_mm),
+        "ny": len(sweep.y_mm),
+    }
+    with atomic_target(path) as tmp:
+        with h5py.File(tmp, "w") as f:
+            _write_into(f, Results(attrs, sweep.episodes), traces=False)
+            g = f.create_group("grid")
+            g.create_dataset("x_mm", data=np.asarray(sweep.x_mm, dtype=np.float64)).attrs["units"] = "mm"
+            g.create_dataset("y_mm", data=np.asarray(sweep.y_mm, dtype=np.float64)).attrs["units"] = "mm"
+            units = {"success_rate": "", "successes": "", "episodes": "", "mean_time_s": "s"}
+            for name, arr in sweep.grids().items():
+                g.create_dataset(name, data=arr).attrs["units"] = units[name]
+
+
+def read_sweep(path: str | Path) -> Sweep:
+    """A sweep file (checked: format, schema version, kind)."""
+    path = Path(path)
+    attrs = read_attrs(path)
+    require_kind(path, attrs, SWEEP_KIND)
+    res = read_results(path, traces=False)
+    with _open(path) as f:
+        if "grid" not in f:
+            raise ResultsFileError(f"{path}: a sweep file without its /grid group")
+        x, y = f["grid"]["x_mm"][()], f["grid"]["y_mm"][()]
+    return Sweep(attrs, x, y, int(attrs["episodes_per_cell"]), res.episodes)
 
 
 def episode_record(
