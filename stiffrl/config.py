@@ -16,6 +16,7 @@ stiffness matrix entry (``stiffness.matrices.<name>``) is replaced whole.
 from __future__ import annotations
 
 import math
+import re
 from pathlib import Path
 from typing import Annotated, Any, Literal
 
@@ -583,6 +584,29 @@ class Task(_Model):
                 )
         return self
 
+    @model_validator(mode="after")
+    def _damped_stiffness(self) -> Task:
+        # D = 2ζ·√(M K) exists only for a positive-definite (symmetric part of) K: catch it here, with
+        # the matrix named, rather than as a linear-algebra error in the middle of an episode.
+        zeta = self.admittance.damping_ratio
+        if zeta is None:
+            return self
+        m = self.admittance.mass_matrix
+        for name, k in self.stiffness.action_set():
+            k_nom = stf.nominal_stiffness(k)
+            smallest = float(np.linalg.eigvalsh(0.5 * (k_nom + k_nom.T)).min())
+            if not smallest > 0.0:
+                raise ValueError(
+                    f"stiffness.matrices.{name}: not positive definite (smallest eigenvalue of its "
+                    f"symmetric part {smallest:.4g}), so admittance.damping_ratio cannot give it a damping "
+                    "(D = 2ζ√(MK)); fix the matrix or give admittance.damping explicitly"
+                )
+            try:
+                stf.damping_from_ratio(m, k_nom, zeta)
+            except ValueError as exc:
+                raise ValueError(f"stiffness.matrices.{name}: {exc}") from None
+        return self
+
     # ---------------------------------------------------------------- derived quantities (SI)
     @property
     def dt(self) -> float:
@@ -715,6 +739,9 @@ def _resolve_extends(path: Path, seen: tuple[Path, ...] = ()) -> dict[str, Any]:
     return _merge(_resolve_extends(parent_path, (*seen, path.resolve())), data)
 
 
+_FIELD_PATH = re.compile(r"^[a-z_]+(\.[A-Za-z0-9_]+)+: ")
+
+
 def _format_error(path: Path, exc: ValidationError) -> str:
     # An unknown key is the likeliest typo and explains the "missing" errors that follow it: show it first.
     errs = sorted(exc.errors(include_url=False), key=lambda e: e["type"] != "extra_forbidden")
@@ -727,6 +754,8 @@ def _format_error(path: Path, exc: ValidationError) -> str:
         msg = "required key is missing"
     msg = msg.removeprefix("Value error, ")
     more = f" (and {len(errs) - 1} more)" if len(errs) > 1 else ""
+    if not loc and _FIELD_PATH.match(msg):  # a whole-task check that names its own field
+        return f"{path}: {msg}{more}"
     return f"{path}: {loc or '<top level>'}: {msg}{more}"
 
 

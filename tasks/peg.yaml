@@ -108,7 +108,7 @@ reward:
   step_cost: 0.0                    # assumption: no per-step cost; the short step limit makes stalling costly
 
 termination:
-  max_steps: 150                    # assumption: 3 s. With the paper's 500 steps and γ = 0.99 a greedy policy learned to stall (DESIGN §3, sixth round)
+  max_steps: 200                    # assumption: 4 s. With the paper's 500 steps and γ = 0.99 a greedy policy learned to stall (DESIGN §3, sixth round); at 150 (3 s) every baseline but the oracle timed out here with the peg 9.2–9.7 mm deep (random 0/10, at 200: 7/10), leaving the agent no success to learn from
   success_depth_mm: 10.0            # assumption
   success_lateral_mm: 1.0           # assumption: and the tip within 1 mm of the true hole axis (inside the hole)
   force_limit_N: 50.0               # assumption: damage limit
@@ -134,7 +134,7 @@ dqn:                                # assumption: all of it (DESIGN §5); the pa
   learning_starts: 500
   train_every_steps: 1
   grad_clip: 10.0
-  eval_every_episodes: 50
+  eval_every_episodes: 25           # greedy evaluation on held-out seeds; best.pt is the best of these
   eval_episodes: 10
 
 oracle:                             # assumption: the privileged baseline's thresholds (DESIGN §3 prototype values)

@@ -39,8 +39,8 @@ __all__ = [
     "rot_x",
     "rot_y",
     "rot_z",
-    "rotvec_to_matrix",
     "rotvec_times_floats",
+    "rotvec_to_matrix",
     "rpy_to_matrix",
 ]
 
@@ -193,9 +193,15 @@ def rotvec_times_floats(wx: float, wy: float, wz: float, R: Sequence[float]) -> 
     m20, m21, m22 = b * wx * wz - a * wy, b * wy * wz + a * wx, 1.0 - b * (wx * wx + wy * wy)
     r00, r01, r02, r10, r11, r12, r20, r21, r22 = R
     return (
-        m00 * r00 + m01 * r10 + m02 * r20, m00 * r01 + m01 * r11 + m02 * r21, m00 * r02 + m01 * r12 + m02 * r22,
-        m10 * r00 + m11 * r10 + m12 * r20, m10 * r01 + m11 * r11 + m12 * r21, m10 * r02 + m11 * r12 + m12 * r22,
-        m20 * r00 + m21 * r10 + m22 * r20, m20 * r01 + m21 * r11 + m22 * r21, m20 * r02 + m21 * r12 + m22 * r22,
+        m00 * r00 + m01 * r10 + m02 * r20,
+        m00 * r01 + m01 * r11 + m02 * r21,
+        m00 * r02 + m01 * r12 + m02 * r22,
+        m10 * r00 + m11 * r10 + m12 * r20,
+        m10 * r01 + m11 * r11 + m12 * r21,
+        m10 * r02 + m11 * r12 + m12 * r22,
+        m20 * r00 + m21 * r10 + m22 * r20,
+        m20 * r01 + m21 * r11 + m22 * r21,
+        m20 * r02 + m21 * r12 + m22 * r22,
     )  # fmt: skip
 
 

@@ -26,7 +26,14 @@ import numpy as np
 from stiffrl.config import Task
 from stiffrl.control.admittance import AdmittanceModel
 from stiffrl.control.dob import JointPDDOB, PDDOBParams
-from stiffrl.control.kinematics import IKError, ik_solve, ik_step, rot_x, rotvec_to_matrix, rotvec_times_floats
+from stiffrl.control.kinematics import (
+    IKError,
+    ik_solve,
+    ik_step,
+    rot_x,
+    rotvec_times_floats,
+    rotvec_to_matrix,
+)
 from stiffrl.control.trajectory import LinearDescent
 from stiffrl.sim.cell import AssemblyCell
 from stiffrl.sim.sensor import WristSensor

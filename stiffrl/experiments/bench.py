@@ -5,7 +5,9 @@ Phases, each timed over whole 20 ms agent steps of a real episode of the task:
 * ``free``: descending in free space (K1, before contact);
 * ``sliding``: K1 on the hole's top surface, sliding toward the hole;
 * ``insertion``: K4 with the tip inside the hole;
-* ``episode``: whole oracle episodes (the number the README reports), median over seeds.
+* ``episode``: whole oracle episodes (the number the README reports), median over seeds, as
+  ``rollout``/``evaluate`` run them, and ``episode_training`` as ``train`` runs them (no contact
+  diagnostics).
 
 ``physics_share`` is the fraction of the loop's time inside ``stepSimulation`` and
 ``loop_over_step`` the ratio of the whole loop's cost to bare ``stepSimulation``.
@@ -63,38 +65,24 @@ def _phase_of(info: dict[str, Any], capture_m: float) -> str:
 
 
 def bench(task: Task, seeds: int = 5, seed: int = 0) -> dict[str, Any]:
-    """Run ``seeds`` oracle episodes and time each phase (see the module docstring)."""
+    """Run ``seeds`` oracle episodes and time each phase (see the module docstring).
+
+    The episodes run twice: as ``rollout``/``evaluate`` run them (contact diagnostics on, the
+    figures per phase) and as ``train`` runs them (diagnostics off: ``rtf_episode_training``).
+    """
     env = InsertionEnv(task)
     policy = OraclePolicy(task)
     sim_dt = task.dt * task.ticks_per_action
     phases: dict[str, dict[str, float]] = {
         k: {"wall": 0.0, "sim": 0.0, "physics": 0.0} for k in ("free", "sliding", "insertion", "transition")
     }
-    episode_rtf: list[float] = []
     totals = {"wall": 0.0, "physics": 0.0, "ticks": 0}
     try:
         with _StepTimer() as timer:
-            for i in range(seeds):
-                obs, info = env.reset(seed=seed + i)
-                policy.reset(np.random.default_rng(i))
-                ep_wall = 0.0
-                done = False
-                while not done:
-                    phase = _phase_of(info, 1e-3)
-                    a = policy.act(obs, info)
-                    phys0 = timer.total
-                    t0 = time.perf_counter()
-                    obs, _, done, _, info = env.step(a)
-                    dt_wall = time.perf_counter() - t0
-                    ep_wall += dt_wall
-                    ph = phases[phase]
-                    ph["wall"] += dt_wall
-                    ph["sim"] += sim_dt
-                    ph["physics"] += timer.total - phys0
-                    totals["physics"] += timer.total - phys0
-                totals["wall"] += ep_wall
-                totals["ticks"] += round(env.episode.t / task.dt)
-                episode_rtf.append(env.episode.t / ep_wall if ep_wall else float("nan"))
+            episode_rtf = _time_episodes(env, policy, seeds, seed, timer, sim_dt, phases, totals)
+            env.episode.diagnostics = False
+            training_rtf = _time_episodes(env, policy, seeds, seed, timer, sim_dt)
+            env.episode.diagnostics = True
             bare = _bare_step_cost(env)
     finally:
         env.close()
@@ -103,6 +91,8 @@ def bench(task: Task, seeds: int = 5, seed: int = 0) -> dict[str, Any]:
         "seeds": seeds,
         "rtf_episode": statistics.median(episode_rtf),
         "rtf_episode_all": episode_rtf,
+        "rtf_episode_training": statistics.median(training_rtf),
+        "rtf_episode_training_all": training_rtf,
         "physics_share": totals["physics"] / totals["wall"] if totals["wall"] else None,
         "us_per_tick": 1e6 * totals["wall"] / max(1, totals["ticks"]),
         "us_physics_per_tick": 1e6 * totals["physics"] / max(1, totals["ticks"]),
@@ -117,6 +107,44 @@ def bench(task: Task, seeds: int = 5, seed: int = 0) -> dict[str, Any]:
             out[f"steps_per_s_{name}"] = (ph["sim"] / task.dt) / ph["wall"]
             out[f"physics_share_{name}"] = ph["physics"] / ph["wall"]
     return out
+
+
+def _time_episodes(
+    env: InsertionEnv,
+    policy: OraclePolicy,
+    seeds: int,
+    seed: int,
+    timer: _StepTimer,
+    sim_dt: float,
+    phases: dict[str, dict[str, float]] | None = None,
+    totals: dict[str, float] | None = None,
+) -> list[float]:
+    """Real-time factor of each of ``seeds`` oracle episodes; per-phase and total times if asked."""
+    rtf: list[float] = []
+    for i in range(seeds):
+        obs, info = env.reset(seed=seed + i)
+        policy.reset(np.random.default_rng(i))
+        ep_wall = 0.0
+        done = False
+        while not done:
+            phase = _phase_of(info, 1e-3)
+            a = policy.act(obs, info)
+            phys0 = timer.total
+            t0 = time.perf_counter()
+            obs, _, done, _, info = env.step(a)
+            dt_wall = time.perf_counter() - t0
+            ep_wall += dt_wall
+            if phases is not None and totals is not None:
+                ph = phases[phase]
+                ph["wall"] += dt_wall
+                ph["sim"] += sim_dt
+                ph["physics"] += timer.total - phys0
+                totals["physics"] += timer.total - phys0
+        if totals is not None:
+            totals["wall"] += ep_wall
+            totals["ticks"] += round(env.episode.t / env.task.dt)
+        rtf.append(env.episode.t / ep_wall if ep_wall else float("nan"))
+    return rtf
 
 
 def _bare_step_cost(env: InsertionEnv, n: int = 500) -> float:

@@ -199,6 +199,7 @@ def summarise(records: Sequence[EpisodeRecord]) -> dict[str, Any]:
     def col(rs: list[dict[str, Any]], key: str) -> list[float]:
         return [float(r[key]) for r in rs if r.get(key) is not None and not math.isnan(float(r[key]))]
 
+    geometric = col(rows, "max_penetration_geometric_m")
     failures: dict[str, int] = {}
     for r in rows:
         if not r.get("success"):
@@ -220,9 +221,7 @@ def summarise(records: Sequence[EpisodeRecord]) -> dict[str, Any]:
         "max_torque_Nm": max(col(rows, "peak_torque_Nm"), default=None),
         "max_contact_force_N": max(col(rows, "peak_contact_force_N"), default=None),
         "max_penetration_um": (max(col(rows, "max_penetration_m"), default=0.0) * 1e6) if rows else None,
-        "max_penetration_geometric_um": (
-            max(col(rows, "max_penetration_geometric_m")) * 1e6 if col(rows, "max_penetration_geometric_m") else None
-        ),
+        "max_penetration_geometric_um": (max(geometric) * 1e6) if geometric else None,
         "failures": failures,
         "results": [_jsonable(r) for r in rows],
     }

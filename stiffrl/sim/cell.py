@@ -83,7 +83,10 @@ class AssemblyCell:
         surface = task.physics.surface
         full = (self.settings.num_solver_iterations, self.settings.enable_sat)
         #: (solver iterations, SAT) in the bore and on the top face (see :meth:`set_surface_contact`)
-        self.solver_modes = (full, full if surface is None else (surface.solver_iterations, surface.enable_sat))
+        self.solver_modes = (
+            full,
+            full if surface is None else (surface.solver_iterations, surface.enable_sat),
+        )
         self._surface = False
         self._build_robot()
         self.chain: SerialChain = self.robot.chain
