@@ -530,6 +530,13 @@ class DQNConfig(_Model):
     learning_starts: int = Field(500, ge=0)
     train_every_steps: int = Field(1, ge=1)
     grad_clip: PositiveFloat | None = 10.0
+    double: bool = Field(
+        False,
+        description=(
+            "Double DQN target (van Hasselt et al. 2016): the online network picks the next action, "
+            "the target network values it — less overestimation of the action that merely waits"
+        ),
+    )
     eval_every_episodes: int = Field(50, ge=1)
     eval_episodes: int = Field(10, ge=1)
 

@@ -348,7 +348,12 @@ class DQNAgent:
         rewards = torch.from_numpy(b.rewards).to(dev)
         term = torch.from_numpy(b.terminated).to(dev)
         with torch.no_grad():
-            target = rewards + cfg.gamma * (1.0 - term) * self.q_target(next_obs).max(dim=1).values
+            if cfg.double:
+                best_next = self.q(next_obs).argmax(dim=1, keepdim=True)
+                next_value = self.q_target(next_obs).gather(1, best_next).squeeze(1)
+            else:
+                next_value = self.q_target(next_obs).max(dim=1).values
+            target = rewards + cfg.gamma * (1.0 - term) * next_value
         q = self.q(obs).gather(1, actions.unsqueeze(1)).squeeze(1)
         loss = F.smooth_l1_loss(q, target)
         self.optimizer.zero_grad(set_to_none=True)
@@ -592,6 +597,8 @@ def load_policy(
         raise PolicyFileError(
             f"{path}: not a readable policy file (corrupt, or holds objects other than tensors)"
         ) from None
+    if isinstance(data, dict) and isinstance(data.get("agent"), dict):
+        data = _policy_of_checkpoint(path, data)
     if not isinstance(data, dict) or data.get("format") != POLICY_FORMAT:
         raise PolicyFileError(f"{path}: not a stiffrl policy file (no format {POLICY_FORMAT!r})")
     if data.get("version") != POLICY_VERSION:
@@ -623,3 +630,24 @@ def load_policy(
         **(data.get("meta") or {}),
     }
     return GreedyPolicy(net, name=f"dqn:{path.name}", meta=meta)
+
+
+def _policy_of_checkpoint(path: Path, ck: Mapping[str, Any]) -> dict[str, Any]:
+    """The greedy policy inside a training checkpoint (``latest.pt``), in the policy-file layout."""
+    agent = ck["agent"]
+    if agent.get("format") != AGENT_STATE_FORMAT:
+        raise PolicyFileError(f"{path}: not a stiffrl policy file or training checkpoint")
+    try:
+        hidden = list(agent["config"]["hidden"])
+    except (KeyError, TypeError):
+        raise PolicyFileError(f"{path}: training checkpoint without a network configuration") from None
+    return {
+        "format": POLICY_FORMAT,
+        "version": POLICY_VERSION,
+        "obs_dim": agent.get("obs_dim"),
+        "n_actions": agent.get("n_actions"),
+        "hidden": hidden,
+        "weights": agent.get("q"),
+        "task_name": ck.get("task_name", ""),
+        "meta": {"checkpoint_episodes": ck.get("episodes_done")},
+    }

@@ -229,9 +229,15 @@ class AssemblyCell:
         return self.grasp.point
 
     def part_tip(self) -> np.ndarray:
-        """True position of the part's tip (m, world), from the part body itself."""
-        pos, _ = scene.get_tip_pose(self.client, self.peg, self.com_from_tip, self.units)
-        return pos
+        """True position of the part's tip (m, world), from the part body itself.
+
+        The same as ``scene.get_tip_pose(...)[0]`` in plain floats (the part's z axis is the third
+        column of its rotation matrix); this runs every tick.
+        """
+        (px, py, pz), (x, y, z, w) = p.getBasePositionAndOrientation(self.peg, physicsClientId=self.client)
+        inv, c = 1.0 / self.units.length, self.com_from_tip
+        ax, ay, az = 2.0 * (x * z + w * y), 2.0 * (y * z - w * x), 1.0 - 2.0 * (x * x + y * y)
+        return np.array([px * inv - c * ax, py * inv - c * ay, pz * inv - c * az])
 
     def contact_wrench(self, about: np.ndarray) -> tuple[np.ndarray, int, float]:
         """True contact wrench of the environment on the part about ``about`` (N, Nm), the number

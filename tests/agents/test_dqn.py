@@ -188,6 +188,42 @@ def test_loss_is_huber_on_the_td_target() -> None:
         assert agent.learn() == pytest.approx(expected, rel=1e-6)
 
 
+def test_double_dqn_values_the_online_networks_choice_with_the_target_network() -> None:
+    cfg = SMALL.model_copy(update={"gamma": 0.9, "batch_size": 4, "learning_starts": 0, "buffer_size": 4})
+    s, s2 = np.array([0.3, -0.2], np.float32), np.array([1.0, 0.5], np.float32)
+    losses = {}
+    for double in (False, True):
+        agent = DQNAgent(2, 3, cfg.model_copy(update={"double": double}), 3)
+        # make the online and target networks disagree on the best next action
+        with torch.no_grad():
+            for prm in agent.q_target.parameters():
+                prm.mul_(-1.0)
+            q_sa = agent.q(torch.from_numpy(s))[1]
+            online_next = agent.q(torch.from_numpy(s2))
+            target_next = agent.q_target(torch.from_numpy(s2))
+        assert int(online_next.argmax()) != int(target_next.argmax())
+        for _ in range(4):
+            agent.buffer.add(s, 1, 2.0, s2, False)
+        next_value = target_next[int(online_next.argmax())] if double else target_next.max()
+        expected = F.smooth_l1_loss(q_sa, torch.tensor(2.0 + 0.9 * next_value.item())).item()
+        losses[double] = agent.learn()
+        assert losses[double] == pytest.approx(expected, rel=1e-6)
+    assert losses[True] != pytest.approx(losses[False])
+
+
+def test_a_training_checkpoint_serves_as_a_greedy_policy(tmp_path: Path) -> None:
+    agent = DQNAgent(8, 4, SMALL, 5)
+    _fill(agent, 30)
+    path = tmp_path / "latest.pt"
+    torch.save({"format": "stiffrl-train-checkpoint", "agent": agent.state_dict(), "episodes_done": 7}, path)
+    policy = load_policy(path, expect_obs_dim=8, expect_n_actions=4)
+    obs = np.linspace(-1, 1, 8).astype(np.float32)
+    assert np.allclose(policy.q_values(obs), agent.q_values(obs))
+    assert policy.meta["checkpoint_episodes"] == 7
+    with pytest.raises(PolicyFileError, match="policy expects 8 observations and 4 actions"):
+        load_policy(path, expect_obs_dim=8, expect_n_actions=5)
+
+
 def test_gradient_norm_is_clipped() -> None:
     def grad_norm(clip: float | None) -> float:
         cfg = SMALL.model_copy(update={"grad_clip": clip, "learning_starts": 0, "buffer_size": 8})
