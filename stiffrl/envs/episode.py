@@ -201,7 +201,8 @@ class Episode:
         self.k_index = -1
         self.trace = Trace(self.max_ticks) if self.record else None
 
-        # start pose: the tool points down; a tilt leans the part so its edge toward the hole is lower
+        # start pose: the tool points down; a positive tilt leans the part's top away from the hole, so the
+        # tip face's lowest edge is the one away from the hole (the prototype's sense; the paper gives none)
         offset = np.array([options.offset_m[0], options.offset_m[1], task.trajectory.start_height_mm * 1e-3])
         self.start = self.nominal_hole + offset
         r0 = rot_x(math.pi)
