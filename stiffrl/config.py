@@ -537,6 +537,15 @@ class DQNConfig(_Model):
             "the target network values it — less overestimation of the action that merely waits"
         ),
     )
+    n_step: int = Field(
+        1,
+        ge=1,
+        le=100,
+        description=(
+            "n-step returns: a transition stores Σ_{k<n} γ^k r and bootstraps from the state n steps on "
+            "(γ^n); 1 is plain DQN. Tails shorter than n at a terminal are stored with no bootstrap"
+        ),
+    )
     eval_every_episodes: int = Field(50, ge=1)
     eval_episodes: int = Field(10, ge=1)
 

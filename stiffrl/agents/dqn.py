@@ -22,6 +22,7 @@ process does. (CUDA kernels are not guaranteed deterministic.)
 
 from __future__ import annotations
 
+import collections
 import copy
 import json
 import math
@@ -290,6 +291,10 @@ class DQNAgent:
         self.grad_steps = 0
         self.episodes = 0
         self._snapshot: dict[str, Any] | None = None
+        # n-step returns: this episode's transitions not yet in the buffer (empty between episodes,
+        # which is where checkpoints and snapshots are taken)
+        self._pending: collections.deque[tuple[np.ndarray, int, float]] = collections.deque()
+        self._gamma_n = float(cfg.gamma) ** cfg.n_step
 
     # ------------------------------------------------------------------------------ acting
     def _obs_tensor(self, obs: np.ndarray) -> torch.Tensor:
@@ -326,9 +331,17 @@ class DQNAgent:
         Returns:
             The Huber loss of the gradient step, or None when no step was taken.
         """
-        self.buffer.add(obs, action, reward, next_obs, terminated)
-        self.env_steps += 1
         cfg = self.cfg
+        if cfg.n_step == 1:
+            self.buffer.add(obs, action, reward, next_obs, terminated)
+        else:
+            self._pending.append((np.array(obs, dtype=np.float32), int(action), float(reward)))
+            if terminated:
+                while self._pending:
+                    self._push_n_step(next_obs, terminated=True)
+            elif len(self._pending) == cfg.n_step:
+                self._push_n_step(next_obs, terminated=False)
+        self.env_steps += 1
         if (
             self.env_steps > cfg.learning_starts
             and self.env_steps % cfg.train_every_steps == 0
@@ -336,6 +349,15 @@ class DQNAgent:
         ):
             return self.learn()
         return None
+
+    def _push_n_step(self, next_obs: np.ndarray, terminated: bool) -> None:
+        """Store the oldest pending transition with the discounted sum of the pending rewards."""
+        gamma = self.cfg.gamma
+        ret = 0.0
+        for k, (_, _, r) in enumerate(self._pending):
+            ret += gamma**k * r
+        obs, action, _ = self._pending.popleft()
+        self.buffer.add(obs, action, ret, next_obs, terminated)
 
     def learn(self) -> float:
         """One gradient step on a replay minibatch; syncs the target every ``target_sync_steps``."""
@@ -353,7 +375,7 @@ class DQNAgent:
                 next_value = self.q_target(next_obs).gather(1, best_next).squeeze(1)
             else:
                 next_value = self.q_target(next_obs).max(dim=1).values
-            target = rewards + cfg.gamma * (1.0 - term) * next_value
+            target = rewards + self._gamma_n * (1.0 - term) * next_value
         q = self.q(obs).gather(1, actions.unsqueeze(1)).squeeze(1)
         loss = F.smooth_l1_loss(q, target)
         self.optimizer.zero_grad(set_to_none=True)
@@ -370,6 +392,8 @@ class DQNAgent:
         """Count the episode and decay ε ← max(ε_min, β·ε) (the paper decays per episode)."""
         self.episodes += 1
         self.epsilon = max(self.cfg.epsilon_min, self.cfg.epsilon_decay * self.epsilon)
+        # a tail shorter than n left by a truncated (not terminated) episode has no n-step target
+        self._pending.clear()
 
     # ------------------------------------------------------------------------- persistence
     def state_dict(self, include_buffer: bool = True) -> dict[str, Any]:
@@ -436,6 +460,7 @@ class DQNAgent:
         if self._snapshot is None:
             raise RuntimeError("no snapshot to restore")
         self.buffer.rollback()
+        self._pending.clear()
         self.load_state_dict(self._snapshot)
         self.buffer.mark()
 

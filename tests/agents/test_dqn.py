@@ -224,6 +224,25 @@ def test_a_training_checkpoint_serves_as_a_greedy_policy(tmp_path: Path) -> None
         load_policy(path, expect_obs_dim=8, expect_n_actions=5)
 
 
+def test_n_step_transitions_carry_discounted_sums_and_the_state_n_steps_on() -> None:
+    cfg = SMALL.model_copy(update={"gamma": 0.5, "n_step": 2, "learning_starts": 10_000})
+    agent = DQNAgent(1, 2, cfg, 0)
+    obs = [np.array([float(i)], np.float32) for i in range(5)]
+    rewards = [1.0, 2.0, 4.0, 8.0]
+    for i in range(4):
+        agent.observe(obs[i], i % 2, rewards[i], obs[i + 1], terminated=i == 3)
+    b = agent.buffer
+    assert b.size == 4
+    got = [(float(b.obs[i, 0]), float(b.rewards[i]), float(b.next_obs[i, 0]), bool(b.terminated[i])) for i in range(4)]
+    assert got == [
+        (0.0, 1.0 + 0.5 * 2.0, 2.0, False),  # bootstraps from s_2 with γ² (learn)
+        (1.0, 2.0 + 0.5 * 4.0, 3.0, False),
+        (2.0, 4.0 + 0.5 * 8.0, 4.0, True),  # tails at the terminal: no bootstrap
+        (3.0, 8.0, 4.0, True),
+    ]
+    assert agent._gamma_n == 0.25
+
+
 def test_gradient_norm_is_clipped() -> None:
     def grad_norm(clip: float | None) -> float:
         cfg = SMALL.model_copy(update={"grad_clip": clip, "learning_starts": 0, "buffer_size": 8})
