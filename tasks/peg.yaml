@@ -105,7 +105,7 @@ state:
 reward:
   horizon_K: 500                    # paper: r = 1 - t/K on success, K = 500
   failure: -1.0                     # paper
-  step_cost: 0.0                    # assumption: no per-step cost; the short step limit makes stalling costly
+  step_cost: -0.005                 # assumption: stalling is not free: a greedy policy that waits in K4 pays per 20 ms step (the paper's reward has no such term; with 0 the greedy checkpoints swung between 0/10 and 8/10)
 
 termination:
   max_steps: 200                    # assumption: 4 s. With the paper's 500 steps and γ = 0.99 a greedy policy learned to stall (DESIGN §3, sixth round); at 150 (3 s) every baseline but the oracle timed out here with the peg 9.2–9.7 mm deep (random 0/10, at 200: 7/10), leaving the agent no success to learn from
@@ -121,21 +121,23 @@ termination:
 agent:
   period_ms: 20.0                   # paper (T_s^NN)
 
-dqn:                                # assumption: all of it (DESIGN §5); the paper gives none
+dqn:                                # assumption: all of it (DESIGN §5 starting values, then what made the greedy policy stable here)
   hidden: [64, 64]
-  learning_rate: 1.0e-3
+  learning_rate: 5.0e-4             # DESIGN §5: 1e-3
   gamma: 0.99
   buffer_size: 50000
   batch_size: 64
-  target_sync_steps: 500
+  target_sync_steps: 1000           # DESIGN §5: 500
+  double: true                      # Double DQN targets: less overestimation of the waiting action
+  n_step: 5                         # 5-step returns: the stall's cost and the success reach the search states sooner
   epsilon_start: 1.0
-  epsilon_decay: 0.98               # ε ← β·ε per episode (paper's rule; β assumed)
+  epsilon_decay: 0.985              # ε ← β·ε per episode (the paper's rule; DESIGN §5: 0.98)
   epsilon_min: 0.02
   learning_starts: 500
   train_every_steps: 1
   grad_clip: 10.0
   eval_every_episodes: 25           # greedy evaluation on held-out seeds; best.pt is the best of these
-  eval_episodes: 10
+  eval_episodes: 20
 
 oracle:                             # assumption: the privileged baseline's thresholds (DESIGN §3 prototype values)
   align_mm: 0.3
