@@ -33,8 +33,13 @@ class EpisodeJob:
 
 
 def episode_seed(seed: int, index: int) -> int:
-    """The seed of episode ``index`` of a run seeded ``seed`` (independent streams per episode)."""
-    return int(np.random.SeedSequence([seed, index]).generate_state(1, np.uint32)[0])
+    """The reset seed of episode ``index`` of a rollout/evaluation seeded ``seed``.
+
+    Independent streams per episode, and always ≥ 2³¹: training episodes are seeded below 2³¹
+    (:func:`stiffrl.experiments.train.train_episode_seed`), so an evaluation never replays a
+    training episode, whatever the two seeds.
+    """
+    return int(np.random.SeedSequence([seed, index]).generate_state(1, np.uint32)[0]) | 0x8000_0000
 
 
 def make_jobs(seed: int, n: int, options: dict[str, Any] | None = None, start: int = 0) -> list[EpisodeJob]:

@@ -280,6 +280,11 @@ def test_seeds_are_disjoint_and_names_follow_cleanrl() -> None:
     eval_seeds = [eval_episode_seed(j) for j in range(1000)]
     assert max(train_seeds) < 2**31 <= min(eval_seeds) and max(eval_seeds) < 2**32
     assert len(set(train_seeds)) == 3000 and len(set(eval_seeds)) == 1000
+    # rollout/evaluate episodes never replay a training episode of any run (same run seed included)
+    from stiffrl.experiments.rollout import episode_seed
+
+    rollout_seeds = [episode_seed(s, i) for s in range(3) for i in range(1000)]
+    assert min(rollout_seeds) >= 2**31 and not set(rollout_seeds) & set(train_seeds)
     import datetime as dt
 
     assert run_name("peg/20um", 7, dt.datetime(2026, 1, 2, 3, 4, 5)) == "peg-20um__7__20260102-030405"
