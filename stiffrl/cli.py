@@ -358,6 +358,14 @@ def train(
     ] = None,
     device: Annotated[str, typer.Option(help="torch device: cpu (default, reproducible) or cuda.")] = "cpu",
     record_steps: Annotated[bool, typer.Option(help="Log every step's action and reward too.")] = False,
+    workers: Annotated[
+        int,
+        typer.Option(
+            min=1,
+            help="Processes for the greedy held-out evaluations (the training episodes are sequential); "
+            "the run is identical for any number.",
+        ),
+    ] = 1,
 ) -> None:
     """Train the DQN on a task; checkpoints, best greedy policy and an HDF5 log in a run folder."""
     import torch
@@ -435,6 +443,7 @@ def train(
                     episode_info=info_fn,
                     meta=meta,
                     device=device,
+                    evaluator=tr.parallel_evaluator(t, workers, run_dir) if workers > 1 else None,
                 )
             except KeyboardInterrupt:
                 err_console.print(

@@ -20,4 +20,4 @@ dqn:
   target_sync_steps: 50
   learning_starts: 20
   eval_every_episodes: 2
-  eval_episodes: 1
+  eval_episodes: 2                  # two, so that `train --workers 2` spreads an evaluation

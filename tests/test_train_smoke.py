@@ -16,9 +16,11 @@ TASKS = Path(__file__).resolve().parents[1] / "tasks"
 runner = CliRunner()
 
 
-def _train(out: Path) -> Path:
+def _train(out: Path, workers: int = 1) -> Path:
     res = runner.invoke(
-        app, ["train", str(TASKS / "peg-smoke.yaml"), "--episodes", "4", "--seed", "3", "--out", str(out)]
+        app,
+        ["train", str(TASKS / "peg-smoke.yaml"), "--episodes", "4", "--seed", "3", "--out", str(out)]
+        + ["--workers", str(workers)],
     )
     assert res.exit_code == 0, res.output
     (run,) = out.iterdir()
@@ -40,12 +42,17 @@ def test_smoke_training_run_is_real_and_deterministic(tmp_path: Path) -> None:
     assert len(log.evals()["episode"]) >= 2  # every 2 episodes
     policy = load_policy(a / "best.pt", expect_obs_dim=8, expect_n_actions=4)
     assert policy.act(np.zeros(8, dtype=np.float32), {}) in range(4)
-    # the same seed again: the identical log (wall-clock columns aside) and the identical policy
-    b = _train(tmp_path / "b")
-    eb = read_trainlog(b / "train.h5").episodes()
+    # the same seed again, its greedy evaluations now in 2 processes: the identical log (wall-clock
+    # columns aside), evaluations and policy
+    b = _train(tmp_path / "b", workers=2)
+    assert not (b / ".eval-policy.pt").exists()
+    log_b = read_trainlog(b / "train.h5")
+    eb = log_b.episodes()
     for k, v in eps.items():
         if k != "wall_s":
             assert np.array_equal(v, eb[k], equal_nan=True), k
+    for k, v in log.evals().items():
+        assert np.array_equal(v, log_b.evals()[k], equal_nan=True), k
     pa, pb = load_policy(a / "best.pt"), load_policy(b / "best.pt")
     x = np.linspace(-1, 1, 8, dtype=np.float32)
     assert np.array_equal(pa.q_values(x), pb.q_values(x))

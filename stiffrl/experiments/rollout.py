@@ -108,7 +108,11 @@ _WORKER: dict[str, Any] = {}
 
 
 def _worker_init(task_yaml: str, policy_spec: str, record: bool) -> None:
+    import torch
+
     from stiffrl.envs.insertion import InsertionEnv
+
+    torch.set_num_threads(1)  # one core per worker; also what `train` uses, so Q-values match bit for bit
 
     task = task_from_yaml_text(task_yaml, "<task>")
     _WORKER["env"] = InsertionEnv(task, record=record)

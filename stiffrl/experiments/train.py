@@ -201,6 +201,42 @@ def evaluate_greedy(
     return successes / n, float(np.mean(returns)), (float(np.mean(times)) if times else math.nan)
 
 
+def parallel_evaluator(
+    task: Any, workers: int, scratch_dir: str | Path
+) -> Callable[[DQNAgent, Sequence[int]], tuple[float, float, float]]:
+    """A greedy evaluator for :func:`train` that runs the episodes of one evaluation in ``workers``
+    processes (:func:`stiffrl.experiments.rollout.run_episodes`).
+
+    The current network goes to the workers as a policy file in ``scratch_dir`` (written
+    atomically, removed after each evaluation). Every episode is seeded by its reset seed and the
+    policy is greedy, so the numbers equal :func:`evaluate_greedy` on the task's env, for any
+    ``workers``.
+    """
+    from stiffrl.experiments import rollout
+
+    scratch = Path(scratch_dir)
+
+    def evaluate(agent: DQNAgent, seeds: Sequence[int]) -> tuple[float, float, float]:
+        path = scratch / ".eval-policy.pt"
+        save_policy(path, agent)
+        try:
+            jobs = [rollout.EpisodeJob(i, int(s), {}) for i, s in enumerate(seeds)]
+            records = rollout.run_episodes(task, str(path), jobs, workers=workers, record=False)
+        finally:
+            path.unlink(missing_ok=True)
+        rows = [r.summary for r in records]
+        ok = [bool(r.get("success")) for r in rows]
+        times = [
+            float(r["execution_time_s"])
+            for r in rows
+            if r.get("success") and r.get("execution_time_s") is not None
+        ]
+        returns = [float(r.get("return", math.nan)) for r in rows]
+        return sum(ok) / len(rows), float(np.mean(returns)), (float(np.mean(times)) if times else math.nan)
+
+    return evaluate
+
+
 def _plain(value: Any) -> Any:
     if isinstance(value, str | int | float | bool | type(None)):
         return value
@@ -257,6 +293,7 @@ def train(
     run_dir: str | Path,
     eval_env_factory: Callable[[], gym.Env] | None = None,
     eval_seeds: Sequence[int] | None = None,
+    evaluator: Callable[[DQNAgent, Sequence[int]], tuple[float, float, float]] | None = None,
     resume: bool = False,
     progress: Callable[[dict[str, Any]], None] | None = None,
     record_steps: bool = False,
@@ -277,6 +314,9 @@ def train(
             is seeded, so that is deterministic too).
         eval_seeds: held-out reset seeds; None: ``cfg.eval_episodes`` seeds from
             :func:`eval_episode_seed`. Must not include a training seed.
+        evaluator: runs the greedy evaluation instead of the evaluation env: ``(agent, seeds) →
+            (success rate, mean return, mean time s)``, e.g. :func:`parallel_evaluator` (the same
+            numbers, episodes spread over processes). None: :func:`evaluate_greedy` on the env.
         resume: continue the run in ``run_dir`` from ``latest.pt``.
         progress: called after every training episode with a dict: episode, episodes, return,
             success, steps, epsilon, mean_loss, env_steps, rolling_success, rolling_return (last
@@ -409,9 +449,14 @@ def train(
 
         def evaluate(k: int) -> EvalResult:
             nonlocal best
-            rate, mean_ret, mean_t = evaluate_greedy(
-                lambda o: agent.act(o, greedy=True), eval_env, seeds, episode_info, clock
-            )
+            if evaluator is not None:
+                t0 = time.perf_counter()
+                rate, mean_ret, mean_t = evaluator(agent, seeds)
+                clock.env += time.perf_counter() - t0
+            else:
+                rate, mean_ret, mean_t = evaluate_greedy(
+                    lambda o: agent.act(o, greedy=True), eval_env, seeds, episode_info, clock
+                )
             ev = EvalResult(k, rate, mean_ret, mean_t, len(seeds))
             if best is None or (ev.success_rate, ev.mean_return) > (best.success_rate, best.mean_return):
                 # best.pt first: if interrupted here, the resumed run re-runs this (identical) evaluation.
