@@ -19,8 +19,10 @@ runner = CliRunner()
 def _train(out: Path, workers: int = 1) -> Path:
     res = runner.invoke(
         app,
-        ["train", str(TASKS / "peg-smoke.yaml"), "--episodes", "4", "--seed", "3", "--out", str(out)]
-        + ["--workers", str(workers)],
+        [
+            *("train", str(TASKS / "peg-smoke.yaml"), "--episodes", "4", "--seed", "3"),
+            *("--out", str(out), "--workers", str(workers)),
+        ],
     )
     assert res.exit_code == 0, res.output
     (run,) = out.iterdir()

@@ -233,7 +233,10 @@ def test_n_step_transitions_carry_discounted_sums_and_the_state_n_steps_on() -> 
         agent.observe(obs[i], i % 2, rewards[i], obs[i + 1], terminated=i == 3)
     b = agent.buffer
     assert b.size == 4
-    got = [(float(b.obs[i, 0]), float(b.rewards[i]), float(b.next_obs[i, 0]), bool(b.terminated[i])) for i in range(4)]
+    got = [
+        (float(b.obs[i, 0]), float(b.rewards[i]), float(b.next_obs[i, 0]), bool(b.terminated[i]))
+        for i in range(4)
+    ]
     assert got == [
         (0.0, 1.0 + 0.5 * 2.0, 2.0, False),  # bootstraps from s_2 with γ² (learn)
         (1.0, 2.0 + 0.5 * 4.0, 3.0, False),
