@@ -108,7 +108,7 @@ reward:
   step_cost: -0.005                 # assumption: stalling is not free: a greedy policy that waits in K4 pays per 20 ms step (the paper's reward has no such term; with 0 the greedy checkpoints swung between 0/10 and 8/10)
 
 termination:
-  max_steps: 200                    # assumption: 4 s. With the paper's 500 steps and γ = 0.99 a greedy policy learned to stall (DESIGN §3, sixth round); at 150 (3 s) every baseline but the oracle timed out here with the peg 9.2–9.7 mm deep (random 0/10, at 200: 7/10), leaving the agent no success to learn from
+  max_steps: 200                    # assumption: 4 s. With the paper's 500 steps and γ = 0.99 a greedy policy learned to stall (DESIGN §3, sixth round); at 150 (3 s) random switching and fixed K1 timed out here with the peg 9.2–9.7 mm deep (random 0/10; at 200: 7/10), leaving the agent no success to learn from
   success_depth_mm: 10.0            # assumption
   success_lateral_mm: 1.0           # assumption: and the tip within 1 mm of the true hole axis (inside the hole)
   force_limit_N: 50.0               # assumption: damage limit
