@@ -1,5 +1,5 @@
 """``python -m stiffrl`` is the ``stiffrl`` command."""
 
-from stiffrl.cli import app
+from stiffrl.cli import main_entry
 
-app()
+main_entry()

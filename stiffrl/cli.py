@@ -822,3 +822,38 @@ def plot_actions(
 
 if __name__ == "__main__":  # pragma: no cover
     app()
+
+
+# ------------------------------------------------------------------------------ the entry point
+#: click's base of every usage error (typer vendors click; reach it through a public typer class).
+_CLICK_EXCEPTION: type[Exception] = next(
+    c for c in typer.BadParameter.__mro__ if c.__name__ == "ClickException"
+)
+
+
+def run(argv: list[str] | None = None) -> int:
+    """The ``stiffrl`` console command: :data:`app`, with a bad option or argument reported as one
+    line (``error: …``) and exit code 2 instead of click's usage panel. ``stiffrl`` alone and
+    ``--help`` still print the help."""
+    try:
+        rc = app(args=argv, prog_name="stiffrl", standalone_mode=False)
+    except _CLICK_EXCEPTION as exc:
+        if type(exc).__name__ == "NoArgsIsHelpError":
+            exc.show()  # type: ignore[attr-defined]
+            return 0
+        message = exc.format_message()  # type: ignore[attr-defined]
+        ctx = getattr(exc, "ctx", None)
+        where = f"{ctx.command_path}: " if ctx is not None else ""
+        err_console.print(
+            f"error: {where}{message}", markup=False, emoji=False, highlight=False, soft_wrap=True
+        )
+        return 2
+    except typer.Abort:
+        err_console.print("aborted", markup=False)
+        return 1
+    return rc if isinstance(rc, int) else 0
+
+
+def main_entry() -> None:
+    """``python -m stiffrl`` and the console script."""
+    sys.exit(run())

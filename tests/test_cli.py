@@ -97,3 +97,17 @@ def test_design_stiffness_bad_usage_exits_2(tmp_path: Path) -> None:
     res = runner.invoke(app, ["design-stiffness", "--spec", str(spec)])
     assert res.exit_code == 2
     assert "singular" in res.output
+
+
+def test_the_console_command_reports_a_bad_option_in_one_line(capsys: pytest.CaptureFixture[str]) -> None:
+    from stiffrl.cli import run
+
+    assert run(["train", str(TASKS / "peg.yaml"), "--workers", "0"]) == 2
+    err = capsys.readouterr().err.strip()
+    assert err.startswith("error: stiffrl train: Invalid value for '--workers'")
+    assert "\n" not in err
+    assert run(["nosuchcommand"]) == 2
+    assert capsys.readouterr().err.strip() == "error: stiffrl: No such command 'nosuchcommand'."
+    assert run(["--version"]) == 0
+    assert run(["validate", str(TASKS / "peg.yaml")]) == 0
+    assert run(["validate", "/no/such/task.yaml"]) == 2
