@@ -175,11 +175,8 @@ def rpy_to_matrix(rpy: ArrayLike) -> FloatArray:
     return np.array(_rpy_flat(r, p, y)).reshape(3, 3)
 
 
-def rotvec_times_floats(wx: float, wy: float, wz: float, R: Sequence[float]) -> tuple[float, ...]:
-    """Row-major ``rotvec_to_matrix((wx, wy, wz)) @ R`` for a row-major 3×3 ``R`` (9 floats).
-
-    The 1 kHz loop's command orientation, without small numpy arrays (≈3 µs instead of 12 µs).
-    """
+def _rotvec_flat(wx: float, wy: float, wz: float) -> tuple[float, ...]:
+    """Row-major rotation matrix (9 floats) of a rotation vector, by Rodrigues' formula."""
     th2 = wx * wx + wy * wy + wz * wz
     if th2 < 1e-12:  # Taylor series; the next terms are below 1e-24
         a = 1.0 - th2 / 6.0
@@ -187,10 +184,21 @@ def rotvec_times_floats(wx: float, wy: float, wz: float, R: Sequence[float]) -> 
     else:
         th = math.sqrt(th2)
         a = math.sin(th) / th
-        b = 2.0 * math.sin(0.5 * th) ** 2 / th2
-    m00, m01, m02 = 1.0 - b * (wy * wy + wz * wz), b * wx * wy - a * wz, b * wx * wz + a * wy
-    m10, m11, m12 = b * wx * wy + a * wz, 1.0 - b * (wx * wx + wz * wz), b * wy * wz - a * wx
-    m20, m21, m22 = b * wx * wz - a * wy, b * wy * wz + a * wx, 1.0 - b * (wx * wx + wy * wy)
+        b = 2.0 * math.sin(0.5 * th) ** 2 / th2  # = (1 − cos θ)/θ², without the cancellation
+    # R = I + a [w]× + b [w]×²
+    return (
+        1.0 - b * (wy * wy + wz * wz), b * wx * wy - a * wz, b * wx * wz + a * wy,
+        b * wx * wy + a * wz, 1.0 - b * (wx * wx + wz * wz), b * wy * wz - a * wx,
+        b * wx * wz - a * wy, b * wy * wz + a * wx, 1.0 - b * (wx * wx + wy * wy),
+    )  # fmt: skip
+
+
+def rotvec_times_floats(wx: float, wy: float, wz: float, R: Sequence[float]) -> tuple[float, ...]:
+    """Row-major ``rotvec_to_matrix((wx, wy, wz)) @ R`` for a row-major 3×3 ``R`` (9 floats).
+
+    The 1 kHz loop's command orientation, without small numpy arrays (≈3 µs instead of 12 µs).
+    """
+    m00, m01, m02, m10, m11, m12, m20, m21, m22 = _rotvec_flat(wx, wy, wz)
     r00, r01, r02, r10, r11, r12, r20, r21, r22 = R
     return (
         m00 * r00 + m01 * r10 + m02 * r20,
@@ -202,7 +210,7 @@ def rotvec_times_floats(wx: float, wy: float, wz: float, R: Sequence[float]) -> 
         m20 * r00 + m21 * r10 + m22 * r20,
         m20 * r01 + m21 * r11 + m22 * r21,
         m20 * r02 + m21 * r12 + m22 * r22,
-    )  # fmt: skip
+    )
 
 
 def rotvec_to_matrix(rotvec: ArrayLike) -> FloatArray:
@@ -215,22 +223,7 @@ def rotvec_to_matrix(rotvec: ArrayLike) -> FloatArray:
         (3, 3) rotation matrix.
     """
     wx, wy, wz = (float(v) for v in np.asarray(rotvec, dtype=float).reshape(3))
-    th2 = wx * wx + wy * wy + wz * wz
-    th = math.sqrt(th2)
-    if th < 1e-6:  # Taylor series; the next terms are below 1e-24
-        a = 1.0 - th2 / 6.0
-        b = 0.5 - th2 / 24.0
-    else:
-        a = math.sin(th) / th
-        b = 2.0 * math.sin(0.5 * th) ** 2 / th2  # = (1 − cos θ)/θ², without the cancellation
-    # R = I + a [w]× + b [w]×²
-    return np.array(
-        [
-            [1.0 - b * (wy * wy + wz * wz), b * wx * wy - a * wz, b * wx * wz + a * wy],
-            [b * wx * wy + a * wz, 1.0 - b * (wx * wx + wz * wz), b * wy * wz - a * wx],
-            [b * wx * wz - a * wy, b * wy * wz + a * wx, 1.0 - b * (wx * wx + wy * wy)],
-        ]
-    )
+    return np.array(_rotvec_flat(wx, wy, wz)).reshape(3, 3)
 
 
 def matrix_to_rotvec(R: ArrayLike) -> FloatArray:

@@ -166,6 +166,13 @@ def _outcome(
     return success, (float(t_exec) if success and t_exec is not None else math.nan), extra
 
 
+def _eval_figures(
+    successes: int, returns: Sequence[float], times: Sequence[float]
+) -> tuple[float, float, float]:
+    """(success rate, mean return, mean execution time of the successes or NaN) of an evaluation."""
+    return successes / len(returns), float(np.mean(returns)), (float(np.mean(times)) if times else math.nan)
+
+
 def evaluate_greedy(
     act: Callable[[np.ndarray], int],
     env: gym.Env,
@@ -197,8 +204,7 @@ def evaluate_greedy(
         returns.append(ret)
         if ok and not math.isnan(t_exec):
             times.append(t_exec)
-    n = len(seeds)
-    return successes / n, float(np.mean(returns)), (float(np.mean(times)) if times else math.nan)
+    return _eval_figures(successes, returns, times)
 
 
 def parallel_evaluator(
@@ -232,7 +238,7 @@ def parallel_evaluator(
             if r.get("success") and r.get("execution_time_s") is not None
         ]
         returns = [float(r.get("return", math.nan)) for r in rows]
-        return sum(ok) / len(rows), float(np.mean(returns)), (float(np.mean(times)) if times else math.nan)
+        return _eval_figures(sum(ok), returns, times)
 
     return evaluate
 

@@ -247,9 +247,8 @@ class AssemblyCell:
     def geometric_overlap(self, n_samples: int = 240) -> float:
         """Interpenetration of part and hole from their poses alone (m): the ground truth for a
         reported contact depth (:func:`stiffrl.sim.contact.peg_hole_overlap_m`; ≈3.5 ms a call)."""
-        com, quat = p.getBasePositionAndOrientation(self.peg, physicsClientId=self.client)
+        tip, quat = scene.get_tip_pose(self.client, self.peg, self.com_from_tip, self.units)
         axis = np.asarray(p.getMatrixFromQuaternion(quat)).reshape(3, 3)[:, 2]
-        tip = np.asarray(com) / self.units.length - self.com_from_tip * axis
         return contact_mod.peg_hole_overlap_m(
             self.peg_geometry, tip, axis, self.hole_geometry, self.hole_top, n_samples=n_samples
         )
