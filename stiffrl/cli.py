@@ -84,7 +84,7 @@ def validate(
     geo = t.geometry
     console.print(f"[green]ok[/green] {task}: task [bold]{t.name}[/bold] ({geo.kind})")
     console.print(
-        f"  clearance {geo.clearance_m * 1e6:.1f} µm, actions {', '.join(t.stiffness.action_names)}, "
+        f"  clearance {geo.clearance_m * 1e6:.1f} µm, actions {', '.join(t.action_names)}, "
         f"controller {t.controller.period_ms:g} ms, admittance {t.admittance.period_ms:g} ms, "
         f"agent {t.agent.period_ms:g} ms ({t.ticks_per_action} ticks), max {t.termination.max_steps} steps"
     )
@@ -277,7 +277,7 @@ def _reset_options(offset_mm: tuple[float, float] | None, tilt_deg: float | None
 def rollout(
     task: TaskArg,
     policy: Annotated[
-        str, typer.Option(help="oracle, random, fixed:NAME, or a policy file (RUN_DIR/best.pt).")
+        str, typer.Option(help="oracle, random, spiral, fixed:NAME, or a policy file (RUN_DIR/best.pt).")
     ] = "oracle",
     episodes: Annotated[int, typer.Option(min=1, help="Number of episodes.")] = 1,
     seed: Annotated[int, typer.Option(help="Run seed; episode i is seeded from (seed, i).")] = 0,
@@ -407,7 +407,7 @@ def train(
                 "task.state: p_x, p_y / xy_scale_m; (p_z - p_z^i)/(p_z^i - p_z^g); "
                 "f / force_scale_N; tau / torque_scale_Nm"
             ),
-            "actions": t.stiffness.action_names,
+            "actions": t.action_names,
         }
 
         def info_fn(info: dict[str, Any]) -> dict[str, Any]:
@@ -554,7 +554,7 @@ def _print_eval_summary(summary: dict[str, Any], records: list[Any], title: str)
 PolicyOpt = Annotated[
     str | None,
     typer.Option(
-        "--policy", help="Required: oracle, random, fixed:NAME, or a policy file (RUN_DIR/best.pt)."
+        "--policy", help="Required: oracle, random, spiral, fixed:NAME, or a policy file (RUN_DIR/best.pt)."
     ),
 ]
 WorkersOpt = Annotated[
@@ -584,7 +584,7 @@ def evaluate(
     """
     from stiffrl.experiments import rollout as ro
 
-    policy = _required(policy, "--policy", "oracle, random, fixed:NAME or RUN_DIR/best.pt")
+    policy = _required(policy, "--policy", "oracle, random, spiral, fixed:NAME or RUN_DIR/best.pt")
     out = _required(out, "--out", "the results file to write")
     t = load_task(task)
     _policy_arg(t, policy)
@@ -639,7 +639,7 @@ def sweep_offsets(
     from stiffrl.experiments import rollout as ro
     from stiffrl.io.results import Sweep, read_sweep, write_sweep
 
-    policy = _required(policy, "--policy", "oracle, random, fixed:NAME or RUN_DIR/best.pt")
+    policy = _required(policy, "--policy", "oracle, random, spiral, fixed:NAME or RUN_DIR/best.pt")
     x_text = _required(x_mm, "--x-mm", "START:STOP:STEP in mm")
     y_text = _required(y_mm, "--y-mm", "START:STOP:STEP in mm")
     out = _required(out, "--out", "the sweep file to write")

@@ -550,17 +550,82 @@ class DQNConfig(_Model):
     eval_episodes: int = Field(10, ge=1)
 
 
+class OracleRoles(_Model):
+    """Which action the oracle takes in each situation (action names of the task)."""
+
+    both_off: str = "K1"
+    y_aligned: str = "K2"
+    x_aligned: str = "K3"
+    captured: str = "K4"
+
+
 class OracleConfig(_Model):
     """The privileged ``oracle`` baseline (not the paper's): it switches K from the *true* position.
 
-    K4 once the tip is within ``capture_radius_mm`` of the hole axis on both axes or below the
-    hole top by ``inserted_depth_mm``; K2 (slide +x) when aligned in y within ``align_mm``; K3
-    (slide −y) when aligned in x; K1 otherwise.
+    ``roles.captured`` (K4) once the tip is within ``capture_radius_mm`` of the hole axis on both
+    axes or below the hole top by ``inserted_depth_mm``; ``roles.y_aligned`` (K2, slide +x) when
+    aligned in y within ``align_mm``; ``roles.x_aligned`` (K3, slide −y) when aligned in x;
+    ``roles.both_off`` (K1) otherwise.
     """
 
     align_mm: PositiveFloat = 0.3
     capture_radius_mm: PositiveFloat = 0.4
     inserted_depth_mm: PositiveFloat = 0.05
+    roles: OracleRoles = OracleRoles()
+
+
+class PositionActions(_Model):
+    """The conventional method (``method: position``): each action moves the reference.
+
+    Every ``agent.period_ms`` the agent picks a direction; the lateral reference moves ``step_mm``
+    that way, spread evenly over the period (a ramp, not a jump), on top of the descending
+    trajectory, while the admittance model runs one fixed ``stiffness`` (a name in
+    ``stiffness.matrices``). The increments accumulate: the reference stays where the agent put it.
+    """
+
+    stiffness: str = Field(min_length=1)
+    step_mm: PositiveFloat = 0.1
+    directions: dict[str, Vec2] = Field(
+        ..., description="action name → lateral direction (x, y); normalised, (0, 0) = hold"
+    )
+
+    @model_validator(mode="after")
+    def _dirs(self) -> PositionActions:
+        if not self.directions:
+            raise ValueError("directions: at least one action is needed")
+        return self
+
+    def velocities(self, period_s: float) -> list[tuple[float, float, float]]:
+        """Reference velocity (m/s) of each action, in action order."""
+        out = []
+        for dx, dy in self.directions.values():
+            n = math.hypot(dx, dy)
+            s = self.step_mm * 1e-3 / period_s / n if n > 0 else 0.0
+            out.append((dx * s, dy * s, 0.0))
+        return out
+
+
+class SpiralConfig(_Model):
+    """The scripted spiral search (``--policy spiral``), the industrial baseline (not the paper's).
+
+    Under one fixed ``stiffness`` it moves the reference over the *nominal* hole at
+    ``approach_speed_mm_s`` (``center: start``: stays where it starts), descends until the F/T
+    reading's f_z exceeds ``press_force_N``, then
+    holds that height and runs an Archimedean spiral (radius grows ``pitch_mm`` a turn) at
+    ``speed_mm_s`` along the path, until the tip (from the joint angles) drops ``drop_mm`` below
+    where the spiral started: the hole is found, the lateral motion stops and the descent resumes.
+    """
+
+    stiffness: str = "K4"
+    center: Literal["nominal", "start"] = Field(
+        "nominal",
+        description="spiral about the nominal hole (moving there first) or about the start position",
+    )
+    approach_speed_mm_s: PositiveFloat = 20.0
+    press_force_N: PositiveFloat = 3.0
+    pitch_mm: PositiveFloat = 0.5
+    speed_mm_s: PositiveFloat = 5.0
+    drop_mm: PositiveFloat = 0.2
 
 
 class Task(_Model):
@@ -585,6 +650,34 @@ class Task(_Model):
     agent: AgentConfig = AgentConfig()
     dqn: DQNConfig = DQNConfig()
     oracle: OracleConfig = OracleConfig()
+    method: Literal["stiffness", "position"] = Field(
+        "stiffness",
+        description=(
+            "stiffness: each action selects a stiffness matrix (the paper's method); position: each "
+            "action moves the reference under one fixed stiffness (the conventional method, see position)"
+        ),
+    )
+    position: PositionActions | None = None
+    spiral: SpiralConfig = SpiralConfig()
+
+    @model_validator(mode="after")
+    def _method(self) -> Task:
+        if self.method == "position":
+            if self.position is None:
+                raise ValueError(
+                    "method 'position' needs a position section (stiffness, step_mm, directions)"
+                )
+            if self.position.stiffness not in self.stiffness.matrices:
+                raise ValueError(f"position.stiffness: no matrix named {self.position.stiffness!r}")
+        if self.spiral.stiffness not in self.stiffness.matrices:
+            raise ValueError(f"spiral.stiffness: no matrix named {self.spiral.stiffness!r}")
+        names = self.action_names
+        for role, name in self.oracle.roles.model_dump().items():
+            if name not in names and "roles" in self.oracle.model_fields_set:
+                raise ValueError(
+                    f"oracle.roles.{role}: no action named {name!r} (actions: {', '.join(names)})"
+                )
+        return self
 
     @model_validator(mode="after")
     def _periods(self) -> Task:
@@ -608,7 +701,12 @@ class Task(_Model):
         if zeta is None:
             return self
         m = self.admittance.mass_matrix
-        for name, k in self.stiffness.action_set():
+        used = dict(self.stiffness.action_set())
+        resolved = self.stiffness.resolve()
+        for extra in (self.spiral.stiffness, self.position.stiffness if self.position else None):
+            if extra in resolved:
+                used[extra] = resolved[extra]
+        for name, k in used.items():
             k_nom = stf.nominal_stiffness(k)
             smallest = float(np.linalg.eigvalsh(0.5 * (k_nom + k_nom.T)).min())
             if not smallest > 0.0:
@@ -640,9 +738,17 @@ class Task(_Model):
         return round(self.admittance.period_ms / self.controller.period_ms)
 
     @property
+    def action_names(self) -> list[str]:
+        """Name of each action index: stiffness names, or the position method's directions."""
+        if self.method == "position":
+            assert self.position is not None
+            return list(self.position.directions)
+        return self.stiffness.action_names
+
+    @property
     def n_actions(self) -> int:
         """Size of the discrete action set."""
-        return len(self.stiffness.action_names)
+        return len(self.action_names)
 
     def to_yaml(self) -> str:
         """The resolved task as YAML (what a run folder stores beside its results)."""

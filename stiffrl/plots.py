@@ -336,7 +336,7 @@ def response(path: Path, episode: int, out: Path) -> EpisodeRecord:
     ep = read_episode(path, episode)
     if ep.traces is None or "tip_pos" not in ep.traces or "wrench" not in ep.traces:
         raise ResultsFileError(f"{path}: episode {episode} has no traces (run without --no-traces)")
-    names = list(task_of(attrs, path).stiffness.action_names)
+    names = list(task_of(attrs, path).action_names)
     s = ep.summary
     outcome = "success" if s.get("success") else f"failed: {s.get('failure_reason') or 'unknown'}"
     title = f"{attrs.get('task_name', '')}, {attrs.get('policy', '')}, episode {episode} ({outcome})"

@@ -143,3 +143,12 @@ oracle:                             # assumption: the privileged baseline's thre
   align_mm: 0.3
   capture_radius_mm: 0.4
   inserted_depth_mm: 0.05
+
+spiral:                             # assumption: all of it — the scripted industrial baseline `--policy spiral` (not the paper's)
+  stiffness: K4                     # assumption: fixed compliance, the paper's insertion matrix
+  center: nominal                   # assumption: spiral about the nominal hole (moving there first); `start` spirals where the episode starts
+  approach_speed_mm_s: 20.0         # assumption: reaches the nominal hole (4.2 mm) before the tip touches down (0.3 s)
+  press_force_N: 3.0                # assumption: f_z threshold that starts the spiral. 10 episodes (--seed 7) each: 1.0 N 6/10 (timeouts: the held height leaves too little time to insert), 1.5 N 10/10 2.00 s, 3.0 N 10/10 2.00 s
+  pitch_mm: 0.5                     # assumption: radius grows 0.5 mm a turn, about the tip chamfer's capture width
+  speed_mm_s: 5.0                   # assumption: path speed, the descent speed
+  drop_mm: 0.2                      # assumption: the tip 0.2 mm below where the spiral started = hole found

@@ -16,7 +16,9 @@ ALL_TASKS = sorted(TASKS.glob("*.yaml"))
 @pytest.mark.parametrize("path", ALL_TASKS, ids=lambda p: p.name)
 def test_every_shipped_task_validates(path: Path) -> None:
     task = load_task(path)
-    assert task.n_actions == len(task.stiffness.action_set()) >= 1
+    assert task.n_actions == len(task.action_names) >= 1
+    if task.method == "stiffness":
+        assert task.action_names == [name for name, _ in task.stiffness.action_set()]
     assert task.ticks_per_action == round(task.agent.period_ms / task.controller.period_ms)
 
 
@@ -71,6 +73,8 @@ stiffness:
     K4: {translational: [300, 300, 800]}
 """
 
+ROLES = MINIMAL + "oracle: {roles: {both_off: K4, y_aligned: K4, x_aligned: K4, captured: hold}}\n"
+
 
 def test_minimal_task_validates(tmp_path: Path) -> None:
     t = load_task(_write(tmp_path, MINIMAL))
@@ -97,6 +101,23 @@ def test_minimal_task_validates(tmp_path: Path) -> None:
         (MINIMAL.replace("K4: {translational", "K4: {full: [[1]], translational"), "exactly one of"),
         (MINIMAL + "  actions: [K9]\n", "not in matrices"),
         (MINIMAL + "admittance: {damping_ratio: null}\n", "exactly one of damping_ratio and damping"),
+        (MINIMAL + "method: position\n", "method 'position' needs a position section"),
+        (MINIMAL + "method: forces\n", "method"),
+        (
+            MINIMAL + "method: position\nposition: {stiffness: K9, directions: {a: [1, 0]}}\n",
+            "no matrix named 'K9'",
+        ),
+        (MINIMAL + "method: position\nposition: {stiffness: K4, directions: {}}\n", "at least one action"),
+        (
+            MINIMAL + "method: position\nposition: {stiffness: K4, step_mm: 0, directions: {a: [1, 0]}}\n",
+            "step_mm",
+        ),
+        (MINIMAL + "spiral: {stiffness: K7}\n", "spiral.stiffness: no matrix named 'K7'"),
+        (MINIMAL + "spiral: {center: middle}\n", "spiral.center"),
+        (
+            MINIMAL + "oracle: {roles: {both_off: K4, y_aligned: K4, x_aligned: K4, captured: hold}}\n",
+            "oracle.roles.captured: no action named 'hold'",
+        ),
     ],
 )
 def test_bad_task_files_fail_with_file_field_and_reason(tmp_path: Path, text: str, needle: str) -> None:

@@ -67,7 +67,7 @@ def test_results_file_round_trip_and_reader_checks(tmp_path: Path) -> None:
 @pytest.mark.parametrize(
     ("args", "needle"),
     [
-        (["--policy", "fixed:K9"], "no stiffness 'K9'"),
+        (["--policy", "fixed:K9"], "no action 'K9'"),
         (["--policy", "bogus"], "unknown policy"),
         (["--policy", "missing/best.pt"], "no such policy file"),
         (["--tilt-deg", "80"], "--tilt-deg"),

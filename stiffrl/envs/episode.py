@@ -13,6 +13,10 @@ The stiffness index i changes only when :meth:`Episode.run` is called with a new
 20 ms from the env). The admittance state is continuous across switches (the paper's method); the
 task option ``admittance.reanchor_on_switch`` re-anchors the lateral reference on a switch instead.
 
+The reference is x_traj + o, where the offset o moves at the velocity of the current action
+(always zero for the paper's method; the conventional method's direction × step / period; any
+velocity a scripted search such as the spiral commands through :class:`ReferenceCommand`).
+
 Nothing here imports pybullet: the simulator is behind :class:`stiffrl.sim.cell.AssemblyCell`.
 """
 
@@ -51,6 +55,16 @@ SURFACE_MARGIN_M = 0.1e-3
 #: A reported contact depth beyond this (m) that also sets a new episode maximum is checked against
 #: the geometry of the poses (``max_penetration_geometric_m``).
 CHECK_PENETRATION_M = 1e-6
+
+
+@dataclass(frozen=True)
+class ReferenceCommand:
+    """A scripted controller's step: action ``action`` (its stiffness) and the reference-offset
+    velocity ``velocity_m_s`` (x, y, z, world, m/s) for the next agent period, instead of the
+    action's own. Not part of any RL action space: for scripted baselines (the spiral search)."""
+
+    action: int
+    velocity_m_s: tuple[float, float, float]
 
 
 @dataclass
@@ -170,7 +184,16 @@ class Episode:
         self.cell = AssemblyCell(task)
         self.dt = task.dt
         self.ticks_per_action = task.ticks_per_action
-        self.actions = task.stiffness.action_set()
+        # per action index: (cache key, stiffness, reference-offset velocity m/s)
+        if task.method == "position":
+            assert task.position is not None
+            fixed = task.position.stiffness
+            k_fixed = task.stiffness.resolve()[fixed]
+            self.actions = [
+                (fixed, k_fixed, v) for v in task.position.velocities(task.agent.period_ms * 1e-3)
+            ]
+        else:
+            self.actions = [(name, k, (0.0, 0.0, 0.0)) for name, k in task.stiffness.action_set()]
         term = task.termination
         self.max_ticks = term.max_steps * self.ticks_per_action
         self.settle_ticks = round(task.trajectory.settle_s / self.dt)
@@ -267,7 +290,9 @@ class Episode:
         self.q_cmd = q0.copy()
         self.x_cmd = self.start.copy()
         self.x_traj = self.start.copy()
-        self.lateral_anchor = np.zeros(2)
+        self.x_ref = self.start.copy()
+        self.ref_offset = [0.0, 0.0, 0.0]
+        self.ref_velocity = (0.0, 0.0, 0.0)
         self.f_held = np.zeros(6)
         self.fbuf = [[0.0] * 6 for _ in range(self.filter_len)]
         self.fbuf_sum = [0.0] * 6
@@ -298,35 +323,44 @@ class Episode:
 
     # ------------------------------------------------------------------ the loop
     def set_action(self, index: int) -> None:
-        """Select stiffness ``index`` of the action set (from the next tick on)."""
+        """Select action ``index`` (its stiffness and reference velocity) from the next tick on."""
+        key, k, velocity = self.actions[index]
+        self.ref_velocity = velocity
         if index == self.k_index:
             return
-        _, k = self.actions[index]
         adm = self.task.admittance
         if self._damping is not None:
-            self.adm.set_stiffness(k, self._damping, key=index)
+            self.adm.set_stiffness(k, self._damping, key=key)
         else:
             assert adm.damping_ratio is not None
-            self.adm.set_stiffness_ratio(k, adm.damping_ratio, key=index)
+            self.adm.set_stiffness_ratio(k, adm.damping_ratio, key=key)
         if self.k_index >= 0:
-            self.summary.switches += 1
+            if key != self.actions[self.k_index][0]:
+                self.summary.switches += 1
             if adm.reanchor_on_switch:
                 # Option: keep x_cmd but move the lateral reference to the current deviation.
                 x, v = self.adm.x.copy(), self.adm.v.copy()
-                self.lateral_anchor += x[:2]
+                self.ref_offset[0] += float(x[0])
+                self.ref_offset[1] += float(x[1])
                 x[:2] = 0.0
                 v[:2] = 0.0
                 self.adm.reset(x, v)
         self.k_index = index
 
-    def run(self, action: int, ticks: int | None = None) -> EpisodeSummary:
+    def run(self, action: int | ReferenceCommand, ticks: int | None = None) -> EpisodeSummary:
         """Apply ``action`` and advance ``ticks`` controller ticks (default: one agent step).
 
-        Stops early when the episode ends; check :attr:`done`.
+        ``action`` is an action index, or a :class:`ReferenceCommand` (an action index with a
+        reference velocity of the caller's choosing). Stops early when the episode ends; check
+        :attr:`done`.
         """
         if self.done:
             return self.summary
-        self.set_action(action)
+        if isinstance(action, ReferenceCommand):
+            self.set_action(action.action)
+            self.ref_velocity = tuple(float(v) for v in action.velocity_m_s)  # type: ignore[assignment]
+        else:
+            self.set_action(action)
         self.steps += 1
         n = self.ticks_per_action if ticks is None else ticks
         for _ in range(n):
@@ -348,11 +382,19 @@ class Episode:
             self.f_held[:] = self.wrench
             self.adm.update(self.f_held, t)
         xa0, xa1, xa2, xa3, xa4, xa5 = self.adm.x.tolist()
-        anchor = self.lateral_anchor
+        # reference = trajectory + offset; the offset moves at the action's velocity from this tick on
+        off, vel, dt = self.ref_offset, self.ref_velocity, self.dt
+        x_ref = self.x_ref
+        x_ref[0] = x_traj[0] + off[0]
+        x_ref[1] = x_traj[1] + off[1]
+        x_ref[2] = x_traj[2] + off[2]
+        off[0] += vel[0] * dt
+        off[1] += vel[1] * dt
+        off[2] += vel[2] * dt
         x_cmd = self.x_cmd
-        x_cmd[0] = x_traj[0] + anchor[0] + xa0
-        x_cmd[1] = x_traj[1] + anchor[1] + xa1
-        x_cmd[2] = x_traj[2] + xa2
+        x_cmd[0] = x_ref[0] + xa0
+        x_cmd[1] = x_ref[1] + xa1
+        x_cmd[2] = x_ref[2] + xa2
         r_cmd = rotvec_times_floats(xa3, xa4, xa5, self.r0_flat)
         # --- one Newton step from the measured q with the Jacobian already at hand
         q, qd = self._q, self._qd
@@ -454,7 +496,7 @@ class Episode:
         d["t"][i] = t
         d["tip_pos"][i] = self.tip - self.nominal_hole
         d["part_tip_pos"][i] = rel
-        d["x_traj"][i] = self.x_traj - self.nominal_hole
+        d["x_traj"][i] = self.x_ref - self.nominal_hole
         d["x_adm"][i] = self.adm.x
         d["wrench"][i] = self.wrench
         d["contact_wrench"][i] = contact

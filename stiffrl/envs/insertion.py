@@ -11,7 +11,7 @@ import numpy as np
 from gymnasium import spaces
 
 from stiffrl.config import Task, load_task
-from stiffrl.envs.episode import Episode, EpisodeOptions, EpisodeSummary
+from stiffrl.envs.episode import Episode, EpisodeOptions, EpisodeSummary, ReferenceCommand
 from stiffrl.envs.rewards import step_reward
 
 
@@ -24,7 +24,12 @@ class InsertionEnv(gym.Env[np.ndarray, np.int64]):
     admittance model M ẍ + D ẋ + K x = F on the wrist F/T reading, adds its deviation to a reference
     descending at constant speed, and tracks the result with joint PD + DOB.
 
-    **Action space**: ``Discrete(M)``; action i selects ``task.stiffness.action_names[i]``.
+    **Action space**: ``Discrete(M)``; action i is ``task.action_names[i]``. With the paper's method
+    (``method: stiffness``, the default) it selects that stiffness matrix. With the conventional
+    method (``method: position``) it moves the lateral reference ``position.step_mm`` in direction
+    i over the next period, under the one fixed stiffness ``position.stiffness``. Scripted baselines
+    may also pass a :class:`~stiffrl.envs.episode.ReferenceCommand` (an action index plus a
+    reference velocity of their own); it is not part of the action space.
 
     **Observation space**: ``Box(-inf, inf, (8,), float32)``, the paper's normalised state:
 
@@ -86,8 +91,8 @@ class InsertionEnv(gym.Env[np.ndarray, np.int64]):
         return self.episode.observation(self._obs).copy(), self._info()
 
     def step(self, action: Any) -> tuple[np.ndarray, float, bool, bool, dict[str, Any]]:
-        a = int(action)
-        if not self.action_space.contains(a):
+        a = action if isinstance(action, ReferenceCommand) else int(action)
+        if not self.action_space.contains(a.action if isinstance(a, ReferenceCommand) else a):
             raise ValueError(f"action {action!r} is not in {self.action_space}")
         summary = self.episode.run(a)
         done = self.episode.done

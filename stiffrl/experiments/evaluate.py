@@ -381,7 +381,7 @@ def action_map(
         raise ValueError("no episode has traces (was it run with --no-traces?)")
     xy = np.concatenate(xs) if xs else np.zeros((0, 2))
     k = np.concatenate(ks).astype(int) if ks else np.zeros(0, dtype=int)
-    names = list(task.stiffness.action_names)
+    names = list(task.action_names)
     radius, label = hole_outline(task)
     return ActionMap(
         x_mm=xy[:, 0],

@@ -77,7 +77,7 @@ def run_episode(env: Any, policy: Policy, job: EpisodeJob, record: bool) -> Epis
         done = env.episode.done
         while not done:
             a = policy.act(obs, info)
-            actions.append(a)
+            actions.append(a if isinstance(a, int) else a.action)
             obs, r, term, trunc, info = env.step(a)
             ret += r
             done = term or trunc
