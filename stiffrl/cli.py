@@ -8,9 +8,11 @@ from __future__ import annotations
 
 import contextlib
 import functools
+import inspect
 import json
 import sys
 from collections.abc import Callable, Iterator
+from dataclasses import dataclass
 from pathlib import Path
 from typing import Annotated, Any, TypeVar
 
@@ -20,6 +22,7 @@ from rich.console import Console
 
 from stiffrl import __version__
 from stiffrl.config import TaskError, load_task
+from stiffrl.experiments.backends import Backend, BackendError, WorkerLost, make_backend
 
 app = typer.Typer(
     name="stiffrl",
@@ -46,10 +49,92 @@ def user_errors(fn: F) -> F:
         try:
             return fn(*args, **kwargs)
         except (TaskError, UsageError) as exc:
-            err_console.print(f"error: {exc}", markup=False, emoji=False, highlight=False, soft_wrap=True)
+            _error_line(exc)
             raise typer.Exit(code=2) from None
+        except BackendError as exc:  # Ray missing or unreachable (2); a worker that kept dying (1)
+            _error_line(exc)
+            raise typer.Exit(code=1 if isinstance(exc, WorkerLost) else 2) from None
 
     return wrapper  # type: ignore[return-value]
+
+
+def _error_line(exc: Exception) -> None:
+    err_console.print(f"error: {exc}", markup=False, emoji=False, highlight=False, soft_wrap=True)
+
+
+# ------------------------------------------------------------------------------ where jobs run
+BackendOpt = Annotated[
+    str,
+    typer.Option(
+        "--backend",
+        help="Where the jobs run: local (a process pool of --workers) or ray (a Ray cluster; "
+        'pip install "stiffrl[ray]"). Results are identical.',
+    ),
+]
+RayAddressOpt = Annotated[
+    str | None,
+    typer.Option(
+        "--ray-address",
+        help="With --backend ray: join this running cluster (auto, or HOST:PORT); default: start a "
+        "local Ray instance with --workers CPUs.",
+        show_default=False,
+    ),
+]
+
+
+@dataclass(frozen=True)
+class BackendChoice:
+    """What --backend and --ray-address asked for; :meth:`make` builds the backend."""
+
+    name: str = "local"
+    address: str | None = None
+
+    def make(self, workers: int | None) -> Backend:
+        """The backend with ``workers`` (None: the CPUs this process may use).
+
+        Raises:
+            UsageError: an unknown backend, or --ray-address without --backend ray.
+            BackendError: ray without Ray installed.
+        """
+        try:
+            return make_backend(self.name, workers, self.address)
+        except ValueError as exc:
+            raise UsageError(str(exc)) from None
+
+
+def backend_options(fn: F) -> F:
+    """Give a command ``--backend`` and ``--ray-address``; it gets them as ``backend: BackendChoice``.
+
+    One line attaches them (``@backend_options`` below ``@user_errors``); the command then runs its
+    jobs on ``backend.make(workers)``.
+    """
+    sig = inspect.signature(fn, eval_str=True)  # the annotations as objects, as typer reads them
+    params = [p for name, p in sig.parameters.items() if name != "backend"]
+    kw = inspect.Parameter.KEYWORD_ONLY
+    params += [
+        inspect.Parameter("backend", kw, default="local", annotation=BackendOpt),
+        inspect.Parameter("ray_address", kw, default=None, annotation=RayAddressOpt),
+    ]
+
+    @functools.wraps(fn)
+    def wrapper(*args: Any, backend: str = "local", ray_address: str | None = None, **kwargs: Any) -> Any:
+        return fn(*args, backend=BackendChoice(backend, ray_address), **kwargs)
+
+    wrapper.__signature__ = sig.replace(parameters=params)  # type: ignore[attr-defined]
+    wrapper.__annotations__ = {
+        **{k: v for k, v in fn.__annotations__.items() if k != "backend"},
+        "backend": BackendOpt,
+        "ray_address": RayAddressOpt,
+    }
+    return wrapper  # type: ignore[return-value]
+
+
+def _note_lost_workers(engine: Backend) -> None:
+    if engine.lost_workers:
+        err_console.print(
+            f"note: a worker process died {engine.lost_workers} time(s); its jobs were run again",
+            markup=False,
+        )
 
 
 def _version(value: bool) -> None:
@@ -183,7 +268,7 @@ def _run_and_save(
     task_path: Path,
     policy: str,
     jobs: list[Any],
-    workers: int,
+    engine: Backend,
     out: Path | None,
     record: bool,
     kind: str,
@@ -202,7 +287,8 @@ def _run_and_save(
         "task_yaml": task.to_yaml(),
         "seed": seed,
         "policy": policy,
-        "workers": workers,
+        "workers": engine.workers,
+        "backend": engine.name,
         **(extra_attrs or {}),
     }
     successes = 0
@@ -215,13 +301,14 @@ def _run_and_save(
             bar.update(tid, advance=1, status=f"{successes} ok")
 
         try:
-            records = ro.run_episodes(task, policy, jobs, workers=workers, record=record, on_result=on_result)
+            records = ro.run_episodes(task, policy, jobs, workers=engine, record=record, on_result=on_result)
         except KeyboardInterrupt as exc:
             partial = getattr(exc, "partial", [])
             if out is not None:
                 write_results(out, Results({**attrs, "interrupted": True}, partial), traces=record)
                 err_console.print(f"interrupted: {len(partial)} finished episodes saved to {out}")
             raise typer.Exit(code=130) from None
+    _note_lost_workers(engine)
     if out is not None:
         write_results(out, Results(attrs, records), traces=record)
     return records
@@ -294,7 +381,8 @@ def rollout(
     t = load_task(task)
     _policy_arg(t, policy)
     jobs = ro.make_jobs(seed, episodes, _reset_options(offset_mm, tilt_deg))
-    records = _run_and_save(t, task, policy, jobs, workers, out, traces, "rollout", seed)
+    engine = make_backend("local", workers)
+    records = _run_and_save(t, task, policy, jobs, engine, out, traces, "rollout", seed)
     summary = ro.summarise(records)
     if as_json:
         sys.stdout.write(json.dumps(summary, indent=1) + "\n")
@@ -346,12 +434,31 @@ def bench_cmd(
     )
 
 
+def _parse_seeds(text: str) -> list[int]:
+    try:
+        seeds = [int(p) for p in text.split(",") if p.strip()]
+    except ValueError:
+        raise UsageError(f"--seeds {text!r}: give comma-separated integers, e.g. --seeds 1,2,3") from None
+    if not seeds or any(s < 0 for s in seeds) or len(set(seeds)) != len(seeds):
+        raise UsageError(f"--seeds {text!r}: give distinct seeds ≥ 0, e.g. --seeds 1,2,3")
+    return seeds
+
+
 @app.command()
 @user_errors
+@backend_options
 def train(
     task: Annotated[Path | None, typer.Argument(help="Task file (YAML); omit with --resume.")] = None,
     episodes: Annotated[int, typer.Option(min=1, help="Total training episodes of the run.")] = 300,
     seed: Annotated[int | None, typer.Option(help="Run seed (default: the task's seed).")] = None,
+    seeds: Annotated[
+        str | None,
+        typer.Option(
+            help="Several runs, one per seed (e.g. 1,2,3), each a job of --backend, --workers at once; "
+            "each run folder is the one `--seed S` makes.",
+            show_default=False,
+        ),
+    ] = None,
     out: Annotated[Path, typer.Option(help="Folder that receives the run folder.")] = Path("runs"),
     resume: Annotated[
         Path | None, typer.Option(help="Continue this run folder (same result as uninterrupted).")
@@ -363,16 +470,16 @@ def train(
         typer.Option(
             min=1,
             help="Processes for the greedy held-out evaluations (the training episodes are sequential); "
-            "the run is identical for any number.",
+            "with --seeds, runs trained at once. The runs are identical for any number.",
         ),
     ] = 1,
+    backend: BackendChoice = BackendChoice(),
 ) -> None:
     """Train the DQN on a task; checkpoints, best greedy policy and an HDF5 log in a run folder."""
     import torch
 
     from stiffrl.agents.dqn import PolicyFileError
     from stiffrl.config import task_from_yaml_text
-    from stiffrl.envs.insertion import InsertionEnv
     from stiffrl.experiments import train as tr
     from stiffrl.io.trainlog import TrainLogError
 
@@ -381,6 +488,15 @@ def train(
         raise UsageError(f"--device {device!r}: use cpu or cuda")
     if device != "cpu" and not torch.cuda.is_available():
         raise UsageError(f"--device {device}: no CUDA device is available")
+    if seeds is not None:
+        if seed is not None or resume is not None:
+            raise UsageError("--seeds: give it without --seed and --resume")
+        if task is None:
+            raise UsageError("give a TASK file")
+        t = load_task(task)
+        with backend.make(workers) as engine:
+            _train_seeds(t, _parse_seeds(seeds), out, episodes, engine, record_steps, device)
+        return
     try:
         if resume is not None:
             if not (resume / "latest.pt").exists():
@@ -395,28 +511,11 @@ def train(
                 raise UsageError("give a TASK file, or --resume RUN_DIR")
             t = load_task(task)
             run_seed = t.seed if seed is None else seed
-            run_dir = out / tr.run_name(t.name, run_seed)
+            run_dir = tr.new_run_dir(t, run_seed, out)
             total = episodes
-            run_dir.mkdir(parents=True, exist_ok=False)
-            from stiffrl.atomic import atomic_write_text
 
-            atomic_write_text(run_dir / "task.yaml", t.to_yaml())
-        meta = {
-            "task_yaml": t.to_yaml(),
-            "normalisation": (
-                "task.state: p_x, p_y / xy_scale_m; (p_z - p_z^i)/(p_z^i - p_z^g); "
-                "f / force_scale_N; tau / torque_scale_Nm"
-            ),
-            "actions": t.stiffness.action_names,
-        }
-
-        def info_fn(info: dict[str, Any]) -> dict[str, Any]:
-            return {
-                "peak_force_N": float(info.get("peak_force_N", float("nan"))),
-                "peak_torque_Nm": float(info.get("peak_torque_Nm", float("nan"))),
-            }
-
-        with _progress() as bar:
+        engine = backend.make(workers)
+        with engine, _progress() as bar:
             tid = bar.add_task("train", total=total, status="")
 
             def on_row(row: dict[str, Any]) -> None:
@@ -430,20 +529,18 @@ def train(
                 )
 
             try:
-                result = tr.train(
-                    lambda: InsertionEnv(t, diagnostics=False),
-                    t.name,
-                    t.dqn,
-                    total,
+                result = tr.train_task(
+                    t,
                     run_seed,
                     run_dir,
+                    total,
                     resume=resume is not None,
                     progress=on_row,
                     record_steps=record_steps,
-                    episode_info=info_fn,
-                    meta=meta,
                     device=device,
-                    evaluator=tr.parallel_evaluator(t, workers, run_dir) if workers > 1 else None,
+                    evaluator=tr.parallel_evaluator(t, engine)
+                    if engine.workers > 1 or engine.name != "local"
+                    else None,
                 )
             except KeyboardInterrupt:
                 err_console.print(
@@ -452,12 +549,17 @@ def train(
                 raise typer.Exit(code=130) from None
     except (tr.TrainError, PolicyFileError, TrainLogError) as exc:
         raise UsageError(str(exc)) from None
-    best = result.best_eval
+    _note_lost_workers(engine)
     console.print(f"run folder {result.run_dir}")
+    _print_train_result(result, result.run_dir)
+
+
+def _print_train_result(result: Any, run_dir: Path) -> None:
+    best = result.best_eval
     if best is not None:
         console.print(
             f"best greedy evaluation: {best.success_rate:.0%} success over {best.n} held-out episodes "
-            f"(after episode {best.episode}) → {result.run_dir / 'best.pt'}"
+            f"(after episode {best.episode}) → {run_dir / 'best.pt'}"
         )
     share_env = result.time_in_env_s / result.wall_s if result.wall_s else float("nan")
     share_learn = result.time_in_learning_s / result.wall_s if result.wall_s else float("nan")
@@ -466,6 +568,37 @@ def train(
         f"({60 * result.episodes_done / max(result.wall_s, 1e-9):.1f} episodes/min; "
         f"{share_env:.0%} in the simulator, {share_learn:.0%} in learning)"
     )
+
+
+def _train_seeds(
+    t: Any, seeds: list[int], out: Path, episodes: int, engine: Backend, record_steps: bool, device: str
+) -> None:
+    """``train --seeds``: one job per seed; a run folder per seed, written as each run finishes."""
+    from stiffrl.experiments import train as tr
+
+    with _progress() as bar:
+        tid = bar.add_task("train", total=len(seeds), status=f"{len(seeds)} seeds on {engine.describe()}")
+
+        def on_run(run: Any, run_dir: Path) -> None:
+            best = run.result.best_eval
+            best_s = f", best greedy {best.success_rate:.0%}" if best else ""
+            bar.update(tid, advance=1, status=f"seed {run.seed} done{best_s}")
+
+        try:
+            runs = tr.train_seeds(t, seeds, out, episodes, engine, record_steps, device, on_run=on_run)
+        except KeyboardInterrupt as exc:
+            finished = [r.seed for r, _ in getattr(exc, "partial", [])]
+            err_console.print(
+                f"interrupted: seeds {finished or 'none'} finished (their run folders are in {out}); "
+                "the others were stopped and their folders removed"
+            )
+            raise typer.Exit(code=130) from None
+        except tr.TrainError as exc:
+            raise UsageError(str(exc)) from None
+    _note_lost_workers(engine)
+    for run, run_dir in runs:
+        console.print(f"seed {run.seed}: run folder {run_dir}")
+        _print_train_result(run.result, run_dir)
 
 
 plot_app = typer.Typer(help="Draw figures from results and training logs (PNG).", no_args_is_help=True)
@@ -510,12 +643,6 @@ def _required(value: Any, option: str, what: str) -> Any:
     if value is None:
         raise UsageError(f"{option}: required ({what})")
     return value
-
-
-def _workers(workers: int | None) -> int:
-    from stiffrl.experiments.rollout import default_workers
-
-    return default_workers() if workers is None else workers
 
 
 def _fmt(v: float | None, digits: int = 3) -> str:
@@ -564,6 +691,7 @@ WorkersOpt = Annotated[
 
 @app.command()
 @user_errors
+@backend_options
 def evaluate(
     task: TaskArg,
     policy: PolicyOpt = None,
@@ -577,6 +705,7 @@ def evaluate(
     workers: WorkersOpt = None,
     traces: Annotated[bool, typer.Option(help="Store the 1 kHz traces in --out.")] = True,
     as_json: Annotated[bool, typer.Option("--json", help="Print the summary as JSON (as rollout).")] = False,
+    backend: BackendChoice = BackendChoice(),
 ) -> None:
     """Evaluate a policy: run episodes in parallel, write results (with traces) and a summary table.
 
@@ -588,15 +717,15 @@ def evaluate(
     out = _required(out, "--out", "the results file to write")
     t = load_task(task)
     _policy_arg(t, policy)
-    n_workers = _workers(workers)
     jobs = ro.make_jobs(seed, episodes, _reset_options(offset_mm, tilt_deg))
-    records = _run_and_save(t, task, policy, jobs, n_workers, out, traces, "evaluate", seed)
+    with backend.make(workers) as engine:
+        records = _run_and_save(t, task, policy, jobs, engine, out, traces, "evaluate", seed)
     summary = ro.summarise(records)
     if as_json:
         sys.stdout.write(json.dumps(summary, indent=1) + "\n")
         return
     _print_eval_summary(
-        summary, records, f"{t.name}: {policy}, {episodes} episodes, seed {seed}, {n_workers} workers"
+        summary, records, f"{t.name}: {policy}, {episodes} episodes, seed {seed}, {engine.describe()}"
     )
     console.print(f"wrote {out}")
 
@@ -607,6 +736,7 @@ def _grid_json(grid: np.ndarray) -> list[list[float | None]]:
 
 @app.command("sweep-offsets")
 @user_errors
+@backend_options
 def sweep_offsets(
     task: TaskArg,
     policy: PolicyOpt = None,
@@ -628,6 +758,7 @@ def sweep_offsets(
         bool, typer.Option(help="Run only the cells --out lacks (same task, policy, seed and grid).")
     ] = False,
     as_json: Annotated[bool, typer.Option("--json", help="Print the grid as JSON.")] = False,
+    backend: BackendChoice = BackendChoice(),
 ) -> None:
     """Success rate over a grid of start offsets; a sweep file and a heatmap PNG.
 
@@ -651,48 +782,53 @@ def sweep_offsets(
     _policy_arg(t, policy)
     options = _reset_options(None, tilt_deg)
     plan = ev.SweepPlan(xs, ys, episodes_per_cell, seed, options)
-    n_workers = _workers(workers)
-    attrs = {
-        "stiffrl_version": __version__,
-        "task_name": t.name,
-        "task_file": str(task),
-        "task_yaml": t.to_yaml(),
-        "seed": seed,
-        "policy": policy,
-        "workers": n_workers,
-        "reset_options": json.dumps(options, sort_keys=True),
-    }
-    done: list[Any] = []
-    if resume and out.exists():
-        with _results_errors("--resume"):
-            existing = read_sweep(out)
-        why = ev.resume_mismatch(existing, attrs, plan)
-        if why is not None:
-            raise UsageError(f"--resume: {out}: {why}; give another --out or drop --resume")
-        done = existing.episodes
+    with backend.make(workers) as engine:
+        attrs = {
+            "stiffrl_version": __version__,
+            "task_name": t.name,
+            "task_file": str(task),
+            "task_yaml": t.to_yaml(),
+            "seed": seed,
+            "policy": policy,
+            "workers": engine.workers,
+            "backend": engine.name,
+            "reset_options": json.dumps(options, sort_keys=True),
+        }
+        done: list[Any] = []
+        if resume and out.exists():
+            with _results_errors("--resume"):
+                existing = read_sweep(out)
+            why = ev.resume_mismatch(existing, attrs, plan)
+            if why is not None:
+                raise UsageError(f"--resume: {out}: {why}; give another --out or drop --resume")
+            done = existing.episodes
 
-    def save(records: list[Any]) -> None:
-        write_sweep(out, Sweep(attrs, np.array(xs), np.array(ys), episodes_per_cell, records))
+        def save(records: list[Any]) -> None:
+            write_sweep(out, Sweep(attrs, np.array(xs), np.array(ys), episodes_per_cell, records))
 
-    n_cells = len(plan.cells)
-    todo = n_cells - len(plan.complete_cells(done))
-    with _progress() as bar:
-        tid = bar.add_task("sweep", total=todo * episodes_per_cell, status="")
-        successes = 0
+        n_cells = len(plan.cells)
+        todo = n_cells - len(plan.complete_cells(done))
+        with _progress() as bar:
+            tid = bar.add_task("sweep", total=todo * episodes_per_cell, status="")
+            successes = 0
 
-        def on_result(rec: Any) -> None:
-            nonlocal successes
-            successes += bool(rec.summary.get("success"))
-            bar.update(tid, advance=1, status=f"{successes} ok")
+            def on_result(rec: Any) -> None:
+                nonlocal successes
+                successes += bool(rec.summary.get("success"))
+                bar.update(tid, advance=1, status=f"{successes} ok")
 
-        try:
-            records = ev.run_sweep(t, policy, plan, n_workers, done=done, save=save, on_result=on_result)
-        except KeyboardInterrupt as exc:
-            cells = len(plan.complete_cells(getattr(exc, "partial", [])))
-            err_console.print(
-                f"interrupted: {cells} of {n_cells} cells saved to {out}; continue with --resume"
-            )
-            raise typer.Exit(code=130) from None
+            try:
+                records = ev.run_sweep(t, policy, plan, engine, done=done, save=save, on_result=on_result)
+            except KeyboardInterrupt as exc:
+                partial = getattr(exc, "partial", None)
+                if partial is not None:
+                    save(partial)  # the finished cells, written atomically (also if Ctrl-C hit a save)
+                cells = len(plan.complete_cells(partial or []))
+                err_console.print(
+                    f"interrupted: {cells} of {n_cells} cells saved to {out}; continue with --resume"
+                )
+                raise typer.Exit(code=130) from None
+    _note_lost_workers(engine)
     save(records)
     sweep = Sweep(attrs, np.array(xs), np.array(ys), episodes_per_cell, records)
     png_path = png or out.with_suffix(".png")

@@ -24,6 +24,7 @@ from __future__ import annotations
 
 import collections
 import copy
+import io
 import json
 import math
 from collections.abc import Mapping, Sequence
@@ -496,18 +497,23 @@ def atomic_torch_save(obj: Any, path: str | Path) -> None:
         torch.save(obj, tmp)
 
 
-def safe_torch_load(path: str | Path) -> Any:
+def safe_torch_load(path: str | Path, data: bytes | None = None) -> Any:
     """``torch.load(weights_only=True)`` on the CPU: tensors and plain values only, never code.
+
+    Args:
+        path: the file; with ``data``, only its name in messages.
+        data: the file's bytes, read elsewhere (e.g. shipped to a worker on another machine).
 
     Raises:
         FileNotFoundError: no such file.
         ValueError: the file is corrupt or holds anything but tensors and plain containers.
     """
     path = Path(path)
-    if not path.is_file():
+    if data is None and not path.is_file():
         raise FileNotFoundError(f"{path}: no such file")
     try:
-        return torch.load(path, map_location="cpu", weights_only=True)
+        source = path if data is None else io.BytesIO(data)
+        return torch.load(source, map_location="cpu", weights_only=True)
     except Exception as exc:  # torch raises many types here (pickle, zip, EOF…); all mean "unreadable"
         first = str(exc).strip().splitlines()[0] if str(exc).strip() else type(exc).__name__
         raise ValueError(f"{path}: unreadable or unsafe torch file ({first[:120]})") from None
@@ -548,9 +554,20 @@ def save_policy(path: str | Path, agent: DQNAgent, meta: Mapping[str, Any] | Non
     Raises:
         TypeError: a metadata value that is not plain.
     """
+    atomic_torch_save(_policy_data(agent, meta), path)
+
+
+def policy_bytes(agent: DQNAgent, meta: Mapping[str, Any] | None = None) -> bytes:
+    """The bytes :func:`save_policy` would write (for shipping a policy to workers without a file)."""
+    buf = io.BytesIO()
+    torch.save(_policy_data(agent, meta), buf)
+    return buf.getvalue()
+
+
+def _policy_data(agent: DQNAgent, meta: Mapping[str, Any] | None) -> dict[str, Any]:
     meta = dict(meta or {})
     extra = _check_plain({k: v for k, v in meta.items() if k not in ("task_name", "normalisation")}, "meta")
-    data = {
+    return {
         "format": POLICY_FORMAT,
         "version": POLICY_VERSION,
         "obs_dim": agent.obs_dim,
@@ -563,7 +580,6 @@ def save_policy(path: str | Path, agent: DQNAgent, meta: Mapping[str, Any] | Non
         "stiffrl_version": __version__,
         "meta": extra,
     }
-    atomic_torch_save(data, path)
 
 
 class GreedyPolicy:
@@ -599,12 +615,16 @@ class GreedyPolicy:
 
 
 def load_policy(
-    path: str | Path, expect_obs_dim: int | None = None, expect_n_actions: int | None = None
+    path: str | Path,
+    expect_obs_dim: int | None = None,
+    expect_n_actions: int | None = None,
+    content: bytes | None = None,
 ) -> GreedyPolicy:
     """Read a policy file written by :func:`save_policy` (tensors and plain values only).
 
     Args:
-        path: the policy file.
+        path: the policy file (with ``content``: its name, for the policy's name and messages).
+        content: the file's bytes, read elsewhere (a worker on another machine gets the bytes).
         expect_obs_dim: the task's observation length (None: not checked).
         expect_n_actions: the task's number of actions (None: not checked).
 
@@ -615,7 +635,7 @@ def load_policy(
     """
     path = Path(path)
     try:
-        data = safe_torch_load(path)
+        data = safe_torch_load(path, content)
     except FileNotFoundError:
         raise PolicyFileError(f"{path}: no such policy file") from None
     except ValueError:

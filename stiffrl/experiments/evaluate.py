@@ -22,6 +22,7 @@ import numpy as np
 
 from stiffrl.config import Task, task_from_yaml_text
 from stiffrl.experiments import rollout as ro
+from stiffrl.experiments.backends import Backend
 from stiffrl.io.results import EpisodeRecord, Sweep
 
 #: Episode phases in time order: (label, summary field). "alignment" only in files that carry it.
@@ -148,7 +149,7 @@ def run_sweep(
     task: Task,
     policy: str,
     plan: SweepPlan,
-    workers: int,
+    workers: int | Backend,
     done: Sequence[EpisodeRecord] = (),
     save: Callable[[list[EpisodeRecord]], None] | None = None,
     on_result: Callable[[EpisodeRecord], None] | None = None,
@@ -159,7 +160,7 @@ def run_sweep(
         task: the validated task.
         policy: the policy spec.
         plan: the grid.
-        workers: processes.
+        workers: processes, or a backend (:mod:`stiffrl.experiments.backends`).
         done: records of an earlier, interrupted sweep (tagged); only its complete cells are kept.
         save: called with all complete cells' records each time a cell completes.
         on_result: called with every finished episode (progress).

@@ -2,24 +2,26 @@
 
 Episode ``i`` of a run with seed ``S`` is seeded from ``SeedSequence([S, i])`` alone (its env reset,
 its hole error and start draws, its sensor noise, a random policy's choices), and results are
-reassembled in index order, so 1 worker and N workers give the same file.
+reassembled in index order, so 1 worker and N workers, local or on Ray
+(:mod:`stiffrl.experiments.backends`), give the same file.
 """
 
 from __future__ import annotations
 
 import math
-import multiprocessing as mp
-import os
 import statistics
 import traceback
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
+from pathlib import Path
 from typing import Any
 
 import numpy as np
 
 from stiffrl.agents.baselines import Policy, make_baseline
 from stiffrl.config import Task, task_from_yaml_text
+from stiffrl.experiments.backends import Backend, Work, as_backend
+from stiffrl.experiments.backends import default_workers as default_workers
 from stiffrl.io.results import EpisodeRecord, episode_record
 
 
@@ -47,19 +49,57 @@ def make_jobs(seed: int, n: int, options: dict[str, Any] | None = None, start: i
     return [EpisodeJob(i, episode_seed(seed, i), dict(options or {})) for i in range(start, start + n)]
 
 
-def make_policy(task: Task, spec: str) -> Policy:
+@dataclass(frozen=True)
+class PolicySource:
+    """A policy as shipped to workers: its spec and, for a policy file, the file's bytes.
+
+    Workers never open the file (it may not exist on their machine): they load the bytes.
+    """
+
+    spec: str
+    content: bytes | None = None
+
+
+def _is_file_spec(spec: str) -> bool:
+    return spec.endswith(".pt") or "/" in spec
+
+
+def policy_source(spec: str | PolicySource) -> PolicySource:
+    """The spec with, for a policy file, its bytes (read once, here).
+
+    Raises:
+        ValueError: a policy file that cannot be read (one line).
+    """
+    if isinstance(spec, PolicySource):
+        return spec
+    if not _is_file_spec(spec):
+        return PolicySource(spec)
+    from stiffrl.agents.dqn import PolicyFileError
+
+    try:
+        return PolicySource(spec, Path(spec).read_bytes())
+    except FileNotFoundError:
+        raise PolicyFileError(f"{spec}: no such policy file") from None
+    except OSError as exc:
+        raise PolicyFileError(f"{spec}: cannot read the policy file ({exc.strerror})") from None
+
+
+def make_policy(task: Task, spec: str | PolicySource) -> Policy:
     """A policy from its spec: ``oracle``, ``random``, ``fixed:NAME`` or a policy file (``*.pt``).
 
     A policy file is loaded without unpickling (tensors and plain values only) and checked against
-    the task's observation and action sizes.
+    the task's observation and action sizes; a :class:`PolicySource` with bytes is loaded from them.
 
     Raises:
         ValueError: an unknown spec, stiffness name, or a bad/mismatched policy file (one line).
     """
-    if spec.endswith(".pt") or "/" in spec:
+    content = None
+    if isinstance(spec, PolicySource):
+        spec, content = spec.spec, spec.content
+    if _is_file_spec(spec):
         from stiffrl.agents.dqn import load_policy
 
-        return load_policy(spec, expect_obs_dim=8, expect_n_actions=task.n_actions)
+        return load_policy(spec, expect_obs_dim=8, expect_n_actions=task.n_actions, content=content)
     return make_baseline(task, spec)
 
 
@@ -104,39 +144,37 @@ def run_episode(env: Any, policy: Policy, job: EpisodeJob, record: bool) -> Epis
 
 
 # ------------------------------------------------------------------------------ worker processes
-_WORKER: dict[str, Any] = {}
+class _EpisodeWorker:
+    """A worker's env and policy, built once from the shipped task YAML and policy."""
+
+    def __init__(self, task_yaml: str, policy: PolicySource, record: bool) -> None:
+        from stiffrl.envs.insertion import InsertionEnv
+
+        task = task_from_yaml_text(task_yaml, "<task>")
+        self.env = InsertionEnv(task, record=record)
+        self.policy = make_policy(task, policy)
+        self.record = record
+
+    def close(self) -> None:
+        self.env.close()
 
 
-def _worker_init(task_yaml: str, policy_spec: str, record: bool) -> None:
-    import torch
-
-    from stiffrl.envs.insertion import InsertionEnv
-
-    torch.set_num_threads(1)  # one core per worker; also what `train` uses, so Q-values match bit for bit
-
-    task = task_from_yaml_text(task_yaml, "<task>")
-    _WORKER["env"] = InsertionEnv(task, record=record)
-    _WORKER["policy"] = make_policy(task, policy_spec)
-    _WORKER["record"] = record
+def _run_episode_job(worker: _EpisodeWorker, job: EpisodeJob) -> EpisodeRecord:
+    return run_episode(worker.env, worker.policy, job, worker.record)
 
 
-def _worker_run(job: EpisodeJob) -> EpisodeRecord:
-    return run_episode(_WORKER["env"], _WORKER["policy"], job, _WORKER["record"])
-
-
-def default_workers() -> int:
-    """The number of CPUs this process may use."""
-    try:
-        return len(os.sched_getaffinity(0))
-    except AttributeError:  # pragma: no cover - not Linux
-        return os.cpu_count() or 1
+def episode_work(task: Task, policy_spec: str | PolicySource, record: bool = False) -> Work:
+    """What a backend needs to run episodes of ``task`` with the policy: plain data only."""
+    return Work(
+        _EpisodeWorker, _run_episode_job, (task.to_yaml(), policy_source(policy_spec), record), "episode"
+    )
 
 
 def run_episodes(
     task: Task,
-    policy_spec: str,
+    policy_spec: str | PolicySource,
     jobs: Sequence[EpisodeJob],
-    workers: int = 1,
+    workers: int | Backend = 1,
     record: bool = False,
     on_result: Callable[[EpisodeRecord], None] | None = None,
 ) -> list[EpisodeRecord]:
@@ -144,47 +182,23 @@ def run_episodes(
 
     Args:
         task: the validated task.
-        policy_spec: ``oracle``, ``random`` or ``fixed:NAME`` (resolved in each worker).
+        policy_spec: ``oracle``, ``random``, ``fixed:NAME`` or a policy file (its bytes are read
+            here and shipped; each worker builds the policy from them).
         jobs: the episodes.
-        workers: processes (1: in this process).
+        workers: a worker count (the local process pool; 1: in this process) or a
+            :class:`~stiffrl.experiments.backends.Backend` (e.g. Ray). The records are the same.
         record: keep the 1 kHz traces.
         on_result: called with each record as it completes (any order), e.g. for a progress bar.
 
     On KeyboardInterrupt the records finished so far are available as the exception's
     ``partial`` attribute (in job order), so a caller can save them.
-    """
-    make_policy(task, policy_spec)  # fail fast in this process on a bad spec
-    done: dict[int, EpisodeRecord] = {}
-    order = {job.index: k for k, job in enumerate(jobs)}
-    try:
-        if workers <= 1 or len(jobs) <= 1:
-            from stiffrl.envs.insertion import InsertionEnv
 
-            env = InsertionEnv(task, record=record)
-            policy = make_policy(task, policy_spec)
-            try:
-                for job in jobs:
-                    rec = run_episode(env, policy, job, record)
-                    done[job.index] = rec
-                    if on_result:
-                        on_result(rec)
-            finally:
-                env.close()
-        else:
-            ctx = mp.get_context("spawn")
-            with ctx.Pool(
-                processes=min(workers, len(jobs)),
-                initializer=_worker_init,
-                initargs=(task.to_yaml(), policy_spec, record),
-            ) as pool:
-                for rec in pool.imap_unordered(_worker_run, jobs):
-                    done[int(rec.summary["index"])] = rec
-                    if on_result:
-                        on_result(rec)
-    except KeyboardInterrupt as exc:
-        exc.partial = [done[i] for i in sorted(done, key=order.__getitem__)]  # type: ignore[attr-defined]
-        raise
-    return [done[job.index] for job in jobs]
+    Raises:
+        BackendError: an episode whose worker process kept dying.
+    """
+    source = policy_source(policy_spec)
+    make_policy(task, source)  # fail fast in this process on a bad spec
+    return as_backend(workers).map(episode_work(task, source, record), jobs, on_result)
 
 
 # ------------------------------------------------------------------------------------ summaries

@@ -27,10 +27,12 @@ uninterrupted run does not have (and which may have written ``best.pt``).
 
 from __future__ import annotations
 
+import contextlib
 import datetime as _dt
 import functools
 import math
 import re
+import tempfile
 import time
 from collections.abc import Callable, Mapping, Sequence
 from dataclasses import asdict, dataclass
@@ -45,10 +47,13 @@ from stiffrl.agents.dqn import (
     DQNAgent,
     atomic_torch_save,
     config_diff,
+    policy_bytes,
     safe_torch_load,
     save_policy,
 )
-from stiffrl.config import DQNConfig
+from stiffrl.atomic import atomic_target, atomic_write_text
+from stiffrl.config import DQNConfig, Task, task_from_yaml_text
+from stiffrl.experiments.backends import Backend, Work
 from stiffrl.io.trainlog import TrainLog
 
 CHECKPOINT_FORMAT = "stiffrl-train-checkpoint"
@@ -208,28 +213,22 @@ def evaluate_greedy(
 
 
 def parallel_evaluator(
-    task: Any, workers: int, scratch_dir: str | Path
+    task: Any, workers: int | Backend
 ) -> Callable[[DQNAgent, Sequence[int]], tuple[float, float, float]]:
-    """A greedy evaluator for :func:`train` that runs the episodes of one evaluation in ``workers``
-    processes (:func:`stiffrl.experiments.rollout.run_episodes`).
+    """A greedy evaluator for :func:`train` that runs the episodes of one evaluation on ``workers``
+    (a process count, or a :class:`~stiffrl.experiments.backends.Backend` such as Ray) through
+    :func:`stiffrl.experiments.rollout.run_episodes`.
 
-    The current network goes to the workers as a policy file in ``scratch_dir`` (written
-    atomically, removed after each evaluation). Every episode is seeded by its reset seed and the
-    policy is greedy, so the numbers equal :func:`evaluate_greedy` on the task's env, for any
-    ``workers``.
+    The current network goes to the workers as a policy file's bytes (no file is written). Every
+    episode is seeded by its reset seed and the policy is greedy, so the numbers equal
+    :func:`evaluate_greedy` on the task's env, for any ``workers``.
     """
     from stiffrl.experiments import rollout
 
-    scratch = Path(scratch_dir)
-
     def evaluate(agent: DQNAgent, seeds: Sequence[int]) -> tuple[float, float, float]:
-        path = scratch / ".eval-policy.pt"
-        save_policy(path, agent)
-        try:
-            jobs = [rollout.EpisodeJob(i, int(s), {}) for i, s in enumerate(seeds)]
-            records = rollout.run_episodes(task, str(path), jobs, workers=workers, record=False)
-        finally:
-            path.unlink(missing_ok=True)
+        policy = rollout.PolicySource(".eval-policy.pt", policy_bytes(agent))
+        jobs = [rollout.EpisodeJob(i, int(s), {}) for i, s in enumerate(seeds)]
+        records = rollout.run_episodes(task, policy, jobs, workers=workers, record=False)
         rows = [r.summary for r in records]
         ok = [bool(r.get("success")) for r in rows]
         times = [
@@ -566,6 +565,192 @@ def train(
         if eval_env is not env:
             eval_env.close()
     return TrainResult(run_dir, best, done, clock.wall, clock.env, clock.learn)
+
+
+# --------------------------------------------------------------------------------------------------
+# the insertion task's run, one seed or several
+# --------------------------------------------------------------------------------------------------
+NORMALISATION = (
+    "task.state: p_x, p_y / xy_scale_m; (p_z - p_z^i)/(p_z^i - p_z^g); "
+    "f / force_scale_N; tau / torque_scale_Nm"
+)
+"""How the observation is scaled (the ``normalisation`` of the log and policy files)."""
+
+
+def _peak_columns(info: dict[str, Any]) -> dict[str, Any]:
+    return {
+        "peak_force_N": float(info.get("peak_force_N", float("nan"))),
+        "peak_torque_Nm": float(info.get("peak_torque_Nm", float("nan"))),
+    }
+
+
+def train_task(
+    task: Task,
+    seed: int,
+    run_dir: str | Path,
+    episodes: int,
+    resume: bool = False,
+    progress: Callable[[dict[str, Any]], None] | None = None,
+    record_steps: bool = False,
+    device: str = "cpu",
+    evaluator: Callable[[DQNAgent, Sequence[int]], tuple[float, float, float]] | None = None,
+) -> TrainResult:
+    """:func:`train` on an insertion task: what ``stiffrl train`` runs, for one seed.
+
+    The log carries the peak force and torque of every episode; the log and policy files carry
+    the task's YAML, the observation normalisation and the action names.
+    """
+    from stiffrl.envs.insertion import InsertionEnv
+
+    meta = {
+        "task_yaml": task.to_yaml(),
+        "normalisation": NORMALISATION,
+        "actions": task.stiffness.action_names,
+    }
+    return train(
+        lambda: InsertionEnv(task, diagnostics=False),
+        task.name,
+        task.dqn,
+        episodes,
+        seed,
+        run_dir,
+        resume=resume,
+        progress=progress,
+        record_steps=record_steps,
+        episode_info=_peak_columns,
+        meta=meta,
+        device=device,
+        evaluator=evaluator,
+    )
+
+
+def new_run_dir(task: Task, seed: int, out: str | Path) -> Path:
+    """Create the run folder ``out/{task}__{seed}__{time}`` with the task's ``task.yaml``.
+
+    Raises:
+        FileExistsError: the folder exists already.
+    """
+    run_dir = Path(out) / run_name(task.name, seed)
+    run_dir.mkdir(parents=True, exist_ok=False)
+    atomic_write_text(run_dir / "task.yaml", task.to_yaml())
+    return run_dir
+
+
+@dataclass(frozen=True)
+class SeedJob:
+    """One seed of a multi-seed run: its position, seed, and run folder name."""
+
+    index: int
+    seed: int
+    run_name: str
+
+
+@dataclass(frozen=True)
+class SeedRun:
+    """A finished training run of one seed as its worker sends it back: the run folder's files.
+
+    Attributes:
+        seed: the run seed.
+        run_name: the run folder's name.
+        files: file name → bytes (``latest.pt``, ``best.pt``, ``train.h5``).
+        result: the run's :class:`TrainResult` (``run_dir`` as it was on the worker).
+    """
+
+    seed: int
+    run_name: str
+    files: dict[str, bytes]
+    result: TrainResult
+
+
+class _SeedTrainer:
+    """A worker's side of a multi-seed run: the task, rebuilt from its YAML, and the settings."""
+
+    def __init__(self, task_yaml: str, episodes: int, record_steps: bool, device: str) -> None:
+        self.task = task_from_yaml_text(task_yaml, "<task>")
+        self.episodes = episodes
+        self.record_steps = record_steps
+        self.device = device
+
+
+def _train_seed(trainer: _SeedTrainer, job: SeedJob) -> SeedRun:
+    """Train one seed in a scratch folder of the worker; send back the folder's files."""
+    with tempfile.TemporaryDirectory(prefix="stiffrl-train-") as scratch:
+        run_dir = Path(scratch) / job.run_name
+        run_dir.mkdir()
+        result = train_task(
+            trainer.task, job.seed, run_dir, trainer.episodes, record_steps=trainer.record_steps,
+            device=trainer.device,
+        )  # fmt: skip
+        files = {p.name: p.read_bytes() for p in sorted(run_dir.iterdir()) if p.is_file()}
+    return SeedRun(job.seed, job.run_name, files, result)
+
+
+def train_seeds(
+    task: Task,
+    seeds: Sequence[int],
+    out: str | Path,
+    episodes: int,
+    backend: int | Backend = 1,
+    record_steps: bool = False,
+    device: str = "cpu",
+    on_run: Callable[[SeedRun, Path], None] | None = None,
+) -> list[tuple[SeedRun, Path]]:
+    """Train one run per seed, each a job on ``backend``; each lands in its own run folder.
+
+    Every seed's folder (``task.yaml``, ``latest.pt``, ``best.pt``, ``train.h5``) is what
+    ``train_task`` alone makes for that seed, greedy evaluations included (in the seed's own
+    process): the same files as training the seeds one by one. The workers send the files back, so
+    no shared filesystem is needed; each file is written atomically as its run finishes.
+
+    Args:
+        task: the validated task.
+        seeds: run seeds (distinct, ≥ 0).
+        out: the folder that receives the run folders.
+        episodes: training episodes per run.
+        backend: a worker count (local processes) or a backend.
+        record_steps: log every step's action and reward too.
+        device: torch device of every run.
+        on_run: called with each finished run and its folder (any order), e.g. for a progress bar.
+
+    Returns:
+        (run, folder) per seed, in the order of ``seeds``.
+
+    Raises:
+        TrainError: repeated or negative seeds.
+        KeyboardInterrupt: with ``partial``, the finished (run, folder) pairs; the folders of the
+            unfinished seeds are removed.
+    """
+    from stiffrl.experiments.backends import as_backend
+
+    if len(set(seeds)) != len(seeds):
+        raise TrainError(f"seeds {list(seeds)}: each seed once")
+    if any(s < 0 for s in seeds):
+        raise TrainError(f"seeds {list(seeds)}: must be ≥ 0")
+    dirs = {s: new_run_dir(task, s, out) for s in seeds}
+    jobs = [SeedJob(i, s, dirs[s].name) for i, s in enumerate(seeds)]
+    landed: set[int] = set()
+
+    def land(run: SeedRun) -> None:
+        for name, content in run.files.items():
+            with atomic_target(dirs[run.seed] / name) as tmp:
+                tmp.write_bytes(content)
+        landed.add(run.seed)
+        if on_run is not None:
+            on_run(run, dirs[run.seed])
+
+    work = Work(_SeedTrainer, _train_seed, (task.to_yaml(), episodes, record_steps, device), "training run")
+    try:
+        runs = as_backend(backend).map(work, jobs, land)
+    except BaseException as exc:
+        for s, d in dirs.items():
+            if s not in landed:
+                (d / "task.yaml").unlink(missing_ok=True)
+                with contextlib.suppress(OSError):
+                    d.rmdir()
+        if isinstance(exc, KeyboardInterrupt):
+            exc.partial = [(r, dirs[r.seed]) for r in getattr(exc, "partial", [])]  # type: ignore[attr-defined]
+        raise
+    return [(r, dirs[r.seed]) for r in runs]
 
 
 # --------------------------------------------------------------------------------------------------

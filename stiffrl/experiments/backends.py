@@ -1,0 +1,411 @@
+"""Where jobs run: this process, a local process pool, or a Ray cluster; results come back in job order.
+
+The one interface between "a list of seeded jobs" and "their results, in order" is
+:meth:`Backend.map`. A :class:`Work` says what every job does: ``setup(*args)`` runs once in each
+worker process (it builds the env, loads the policy …) and ``run(state, job)`` runs one job. Both
+are module-level functions (importable by reference on every worker) and ``args`` is plain data
+(task YAML text, a policy file's bytes), so nothing assumes a shared filesystem. Every job is
+seeded from its own fields, so which worker runs it, in what order, and how often it is retried
+never changes its result: any backend and any worker count give the same list.
+
+Backends:
+
+* :class:`LocalBackend` — ``workers`` processes of a ``spawn`` process pool (1: this process). A
+  worker process that dies (killed, out of memory, a crash in the simulator) breaks the pool; the
+  jobs it and its siblings were running go to a fresh pool, each at most ``retries`` times.
+* :class:`RayBackend` — Ray tasks, one CPU each, on a running cluster (``address``, e.g. ``"auto"``)
+  or on a local Ray instance started with ``workers`` CPUs. Ray re-runs a task whose worker process
+  died, at most ``retries`` times. Ray is an optional dependency, imported only here, only when a
+  Ray backend is made.
+
+On Ctrl-C, :meth:`Backend.map` stops the workers and raises the KeyboardInterrupt with a
+``partial`` attribute: the results finished so far, in job order.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import os
+import signal
+import uuid
+from abc import ABC, abstractmethod
+from collections import deque
+from collections.abc import Callable, Sequence
+from concurrent.futures import FIRST_COMPLETED, Future, ProcessPoolExecutor, wait
+from concurrent.futures.process import BrokenProcessPool
+from dataclasses import dataclass
+from typing import Any
+
+BACKENDS = ("local", "ray")
+RAY_INSTALL_HINT = 'pip install "stiffrl[ray]"'
+DEFAULT_RETRIES = 2
+"""Times a job is re-run after its worker process died (so at most 3 attempts)."""
+
+
+class BackendError(RuntimeError):
+    """A backend that cannot run: Ray missing or unreachable, or a job whose worker kept dying.
+
+    ``str()`` is one line for the user.
+    """
+
+
+class WorkerLost(BackendError):
+    """A job whose worker process died more often than the backend retries."""
+
+
+@dataclass(frozen=True)
+class Work:
+    """What every job of one :meth:`Backend.map` call does.
+
+    Attributes:
+        setup: ``setup(*args) → state``, once per worker process; if the state has ``close()``, it
+            is called when the worker is done with it.
+        run: ``run(state, job) → result`` for one job.
+        args: the arguments of ``setup``: plain, picklable data shipped to every worker.
+        label: what a job is, for messages ("episode", "training run").
+    """
+
+    setup: Callable[..., Any]
+    run: Callable[[Any, Any], Any]
+    args: tuple[Any, ...] = ()
+    label: str = "job"
+
+
+def default_workers() -> int:
+    """The number of CPUs this process may use."""
+    try:
+        return len(os.sched_getaffinity(0))
+    except AttributeError:  # pragma: no cover - not Linux
+        return os.cpu_count() or 1
+
+
+def _close(state: Any) -> None:
+    close = getattr(state, "close", None)
+    if callable(close):
+        close()
+
+
+class Backend(ABC):
+    """Runs the jobs of a :class:`Work` and returns their results in job order.
+
+    A backend may be used as a context manager to keep its resources (a Ray connection) across
+    several :meth:`map` calls, e.g. the evaluations of a training run.
+
+    Attributes:
+        name: "local" or "ray".
+        workers: jobs run at once (for a Ray cluster: its CPUs, known once connected).
+        retries: re-runs of a job whose worker process died.
+        lost_workers: worker deaths seen so far (each retried its jobs).
+    """
+
+    name: str = ""
+
+    def __init__(self, workers: int = 1, retries: int = DEFAULT_RETRIES) -> None:
+        if workers < 1:
+            raise ValueError(f"workers must be ≥ 1, got {workers}")
+        if retries < 0:
+            raise ValueError(f"retries must be ≥ 0, got {retries}")
+        self.workers = workers
+        self.retries = retries
+        self.lost_workers = 0
+
+    def __enter__(self) -> Backend:
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        return None
+
+    def describe(self) -> str:
+        """E.g. "2 local processes" or "Ray (local instance, 2 CPUs)"."""
+        return f"{self.workers} {self.name} workers"
+
+    @abstractmethod
+    def map(
+        self, work: Work, jobs: Sequence[Any], on_result: Callable[[Any], None] | None = None
+    ) -> list[Any]:
+        """Run ``jobs``; return their results in the order of ``jobs``.
+
+        Args:
+            work: what each job does.
+            jobs: the jobs (picklable).
+            on_result: called in this process with each result as it arrives (any order), e.g. to
+                advance a progress bar or save what is finished.
+
+        Raises:
+            KeyboardInterrupt: with ``partial``, the results finished so far, in job order.
+            BackendError: a job whose worker process died more than ``retries`` times.
+        """
+
+
+def _interrupted(exc: KeyboardInterrupt, done: dict[int, Any]) -> KeyboardInterrupt:
+    exc.partial = [done[k] for k in sorted(done)]  # type: ignore[attr-defined]
+    return exc
+
+
+def _gave_up(work: Work, k: int, times: int) -> WorkerLost:
+    return WorkerLost(
+        f"{work.label} {k}: its worker process died {times} times; giving up "
+        "(out of memory? see the worker's log)"
+    )
+
+
+# ------------------------------------------------------------------------------------ local
+_STATE: dict[str, Any] = {}
+
+
+def _one_thread() -> None:
+    """One core per worker process (torch would use them all); also what ``train`` uses."""
+    import torch
+
+    torch.set_num_threads(1)
+
+
+def _pool_init(work: Work) -> None:
+    # Ctrl-C reaches the whole process group; only the parent decides what to do with it.
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
+    _one_thread()
+    _STATE["work"] = work
+    _STATE["state"] = work.setup(*work.args)
+
+
+def _pool_run(job: Any) -> Any:
+    return _STATE["work"].run(_STATE["state"], job)
+
+
+def _kill_pool(pool: ProcessPoolExecutor) -> None:
+    """Stop a pool now, its running jobs included (``shutdown`` alone waits for them)."""
+    procs = list((getattr(pool, "_processes", None) or {}).values())
+    pool.shutdown(wait=False, cancel_futures=True)
+    for p in procs:
+        with contextlib.suppress(Exception):
+            p.kill()
+    for p in procs:
+        with contextlib.suppress(Exception):
+            p.join(timeout=5)
+
+
+class LocalBackend(Backend):
+    """``workers`` processes on this machine (``spawn``; 1: in this process, no pool)."""
+
+    name = "local"
+
+    def describe(self) -> str:
+        return "this process" if self.workers == 1 else f"{self.workers} local processes"
+
+    def map(
+        self, work: Work, jobs: Sequence[Any], on_result: Callable[[Any], None] | None = None
+    ) -> list[Any]:
+        done: dict[int, Any] = {}
+        try:
+            if self.workers <= 1 or len(jobs) <= 1:
+                self._in_process(work, jobs, done, on_result)
+            else:
+                self._pool(work, jobs, done, on_result)
+        except KeyboardInterrupt as exc:
+            raise _interrupted(exc, done) from None
+        return [done[k] for k in range(len(jobs))]
+
+    @staticmethod
+    def _in_process(
+        work: Work, jobs: Sequence[Any], done: dict[int, Any], on_result: Callable[[Any], None] | None
+    ) -> None:
+        state = work.setup(*work.args)
+        try:
+            for k, job in enumerate(jobs):
+                done[k] = work.run(state, job)
+                if on_result is not None:
+                    on_result(done[k])
+        finally:
+            _close(state)
+
+    def _pool(
+        self, work: Work, jobs: Sequence[Any], done: dict[int, Any], on_result: Callable[[Any], None] | None
+    ) -> None:
+        import multiprocessing as mp
+
+        pending = deque(range(len(jobs)))
+        deaths = [0] * len(jobs)
+        slots = min(self.workers, len(jobs))
+        while pending:
+            pool = ProcessPoolExecutor(
+                max_workers=slots,
+                mp_context=mp.get_context("spawn"),
+                initializer=_pool_init,
+                initargs=(work,),
+            )
+            running: dict[Future[Any], int] = {}
+            try:
+                broken = False
+                # At most one job per worker in flight: when the pool breaks, the jobs lost are
+                # exactly those that were running.
+                while (pending or running) and not broken:
+                    while pending and len(running) < slots:
+                        k = pending.popleft()
+                        running[pool.submit(_pool_run, jobs[k])] = k
+                    finished, _ = wait(running, return_when=FIRST_COMPLETED)
+                    for fut in finished:
+                        if isinstance(fut.exception(), BrokenProcessPool):
+                            broken = True
+                            continue
+                        k = running.pop(fut)
+                        done[k] = fut.result()  # a job's own exception propagates
+                        if on_result is not None:
+                            on_result(done[k])
+                if broken:
+                    self.lost_workers += 1
+                    lost = sorted(running.values())
+                    for k in lost:
+                        deaths[k] += 1
+                        if deaths[k] > self.retries:
+                            raise _gave_up(work, k, deaths[k])
+                    pending.extendleft(reversed(lost))
+            finally:
+                _kill_pool(pool)
+
+
+# -------------------------------------------------------------------------------------- ray
+def import_ray() -> Any:
+    """The ``ray`` module.
+
+    Raises:
+        BackendError: Ray is not installed (the message says how to install it).
+    """
+    try:
+        import ray
+    except ImportError:
+        raise BackendError(f"--backend ray needs Ray, which is not installed: {RAY_INSTALL_HINT}") from None
+    return ray
+
+
+_RAY_STATE: dict[str, Any] = {"token": None, "state": None}
+
+
+def _ray_run(work: Work, token: str, job: Any) -> Any:
+    """A Ray task: set ``work`` up once per worker process (per ``token``), then run ``job``."""
+    if _RAY_STATE["token"] != token:
+        old, _RAY_STATE["state"], _RAY_STATE["token"] = _RAY_STATE["state"], None, None
+        if old is not None:
+            _close(old)
+        _one_thread()
+        _RAY_STATE["state"] = work.setup(*work.args)
+        _RAY_STATE["token"] = token
+    return work.run(_RAY_STATE["state"], job)
+
+
+class RayBackend(Backend):
+    """Ray tasks, one CPU each.
+
+    :param address: a running cluster to join (``"auto"``, or ``HOST:PORT``); None starts a local
+        Ray instance with ``workers`` CPUs (and stops it when done).
+    :param workers: CPUs of the local instance (ignored with ``address``: the cluster's CPUs count).
+    :param retries: re-runs of a task whose worker process died.
+
+    Raises:
+        BackendError: Ray is not installed.
+    """
+
+    name = "ray"
+
+    def __init__(self, address: str | None = None, workers: int = 1, retries: int = DEFAULT_RETRIES) -> None:
+        super().__init__(workers, retries)
+        self.address = address
+        self._ray = import_ray()
+        self._depth = 0
+        self._started = False
+
+    def describe(self) -> str:
+        if self.address is None:
+            return f"Ray (local instance, {self.workers} CPUs)"
+        return f"Ray cluster at {self.address} ({self.workers} CPUs)"
+
+    def __enter__(self) -> RayBackend:
+        ray = self._ray
+        if self._depth == 0 and not ray.is_initialized():
+            kwargs: dict[str, Any] = {"include_dashboard": False, "logging_level": "warning"}
+            if self.address is None:
+                kwargs["num_cpus"] = self.workers
+            else:
+                kwargs["address"] = self.address
+            try:
+                ray.init(**kwargs)
+            except (ConnectionError, RuntimeError, ValueError) as exc:
+                first = (str(exc).strip().splitlines() or [type(exc).__name__])[0]
+                raise BackendError(
+                    f"--ray-address {self.address}: cannot join a Ray cluster ({first})"
+                ) from None
+            self._started = True
+        if self.address is not None:
+            self.workers = max(1, int(ray.cluster_resources().get("CPU", 1)))
+        self._depth += 1
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        self._depth -= 1
+        if self._depth == 0 and self._started:
+            self._ray.shutdown()
+            self._started = False
+
+    def map(
+        self, work: Work, jobs: Sequence[Any], on_result: Callable[[Any], None] | None = None
+    ) -> list[Any]:
+        with self:
+            return self._map(work, jobs, on_result)
+
+    def _map(self, work: Work, jobs: Sequence[Any], on_result: Callable[[Any], None] | None) -> list[Any]:
+        ray = self._ray
+        done: dict[int, Any] = {}
+        if not jobs:
+            return []
+        task = ray.remote(num_cpus=1, max_retries=self.retries)(_ray_run)
+        work_ref = ray.put(work)
+        token = uuid.uuid4().hex
+        refs = {task.remote(work_ref, token, job): k for k, job in enumerate(jobs)}
+        try:
+            while refs:
+                ready, _ = ray.wait(list(refs), num_returns=1)
+                for ref in ready:
+                    k = refs.pop(ref)
+                    try:
+                        done[k] = ray.get(ref)
+                    except ray.exceptions.WorkerCrashedError:
+                        raise _gave_up(work, k, self.retries + 1) from None
+                    except ray.exceptions.RayTaskError as exc:
+                        raise exc.as_instanceof_cause() from None
+                    if on_result is not None:
+                        on_result(done[k])
+        except KeyboardInterrupt as exc:
+            for ref in refs:
+                with contextlib.suppress(Exception):
+                    ray.cancel(ref, force=True)
+            raise _interrupted(exc, done) from None
+        except BaseException:
+            for ref in refs:
+                with contextlib.suppress(Exception):
+                    ray.cancel(ref, force=True)
+            raise
+        return [done[k] for k in range(len(jobs))]
+
+
+# ---------------------------------------------------------------------------------- choosing
+def make_backend(
+    name: str, workers: int | None = None, address: str | None = None, retries: int = DEFAULT_RETRIES
+) -> Backend:
+    """The backend ``name`` ("local" or "ray") with ``workers`` (default: this process's CPUs).
+
+    Raises:
+        ValueError: an unknown name, or an address for the local backend (one line).
+        BackendError: ``ray`` without Ray installed.
+    """
+    n = default_workers() if workers is None else workers
+    if name == "local":
+        if address is not None:
+            raise ValueError("--ray-address needs --backend ray")
+        return LocalBackend(n, retries)
+    if name == "ray":
+        return RayBackend(address, n, retries)
+    raise ValueError(f"--backend {name!r}: use one of {', '.join(BACKENDS)}")
+
+
+def as_backend(workers: int | Backend) -> Backend:
+    """A backend as given, or a worker count as the local process pool."""
+    return workers if isinstance(workers, Backend) else LocalBackend(max(1, int(workers)))
