@@ -27,6 +27,7 @@ from __future__ import annotations
 import contextlib
 import os
 import signal
+import sys
 import uuid
 from abc import ABC, abstractmethod
 from collections import deque
@@ -153,19 +154,21 @@ def _gave_up(work: Work, k: int, times: int) -> WorkerLost:
 _STATE: dict[str, Any] = {}
 
 
-def _one_thread() -> None:
-    """One core per worker process (torch would use them all); also what ``train`` uses."""
-    import torch
-
-    torch.set_num_threads(1)
+def _setup_worker(work: Work) -> Any:
+    """``work.setup`` in a worker process, then one core for torch in it (torch would use them all;
+    one thread is also what ``train`` uses, so Q-values match bit for bit)."""
+    state = work.setup(*work.args)
+    torch = sys.modules.get("torch")  # imported by the setup if the jobs need it
+    if torch is not None:
+        torch.set_num_threads(1)
+    return state
 
 
 def _pool_init(work: Work) -> None:
     # Ctrl-C reaches the whole process group; only the parent decides what to do with it.
     signal.signal(signal.SIGINT, signal.SIG_IGN)
-    _one_thread()
     _STATE["work"] = work
-    _STATE["state"] = work.setup(*work.args)
+    _STATE["state"] = _setup_worker(work)
 
 
 def _pool_run(job: Any) -> Any:
@@ -286,8 +289,7 @@ def _ray_run(work: Work, token: str, job: Any) -> Any:
         old, _RAY_STATE["state"], _RAY_STATE["token"] = _RAY_STATE["state"], None, None
         if old is not None:
             _close(old)
-        _one_thread()
-        _RAY_STATE["state"] = work.setup(*work.args)
+        _RAY_STATE["state"] = _setup_worker(work)
         _RAY_STATE["token"] = token
     return work.run(_RAY_STATE["state"], job)
 

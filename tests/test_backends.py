@@ -1,0 +1,195 @@
+"""Backends: local pool and Ray give the results of one process; dead workers are retried; Ctrl-C
+mid-sweep leaves a file that --resume completes; Ray is optional."""
+
+from __future__ import annotations
+
+import json
+import os
+import signal
+import subprocess
+import sys
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import pytest
+from _jobs import Folder, die_always, die_once
+from typer.testing import CliRunner
+
+from stiffrl.cli import app
+from stiffrl.config import load_task
+from stiffrl.experiments import backends as be
+from stiffrl.experiments import rollout as ro
+from stiffrl.io.results import read_sweep
+
+TASKS = Path(__file__).resolve().parents[1] / "tasks"
+SMOKE = str(TASKS / "peg-smoke.yaml")
+runner = CliRunner()
+
+
+def _rows(episodes: list[Any]) -> list[str]:
+    return [json.dumps(e.summary, sort_keys=True) for e in episodes]
+
+
+def _one_error_line(res: Any, *needles: str) -> str:
+    assert res.exit_code == 2, res.output
+    lines = [ln for ln in res.output.splitlines() if ln.strip()]
+    assert len(lines) == 1 and "Traceback" not in res.output, res.output
+    for n in needles:
+        assert n in lines[0], lines[0]
+    return lines[0]
+
+
+# ------------------------------------------------------------------------------ dead workers
+def test_a_job_whose_worker_dies_is_run_again(tmp_path: Path) -> None:
+    backend = be.LocalBackend(2)
+    seen: list[Any] = []
+    out = backend.map(be.Work(Folder, die_once, (str(tmp_path),)), list(range(6)), seen.append)
+    assert out == [(k, k * k) for k in range(6)]
+    assert sorted(seen) == out  # every result reported once, also those retried
+    assert backend.lost_workers == 1
+
+
+def test_a_job_that_keeps_killing_its_worker_gives_up_after_the_retries(tmp_path: Path) -> None:
+    backend = be.LocalBackend(2, retries=1)
+    with pytest.raises(be.WorkerLost, match=r"job 1: its worker process died 2 times; giving up"):
+        backend.map(be.Work(Folder, die_always, (str(tmp_path),), "job"), [0, 1, 2])
+    assert backend.lost_workers == 2
+
+
+def test_a_worker_killed_mid_episode_changes_nothing() -> None:
+    """SIGKILL the pool's processes while they run episodes: the jobs they held run again, and the
+    records equal those of one process."""
+    import multiprocessing as mp
+
+    task = load_task(SMOKE)
+    jobs = ro.make_jobs(11, 4)
+    reference = ro.run_episodes(task, "random", jobs, workers=1)
+    backend = be.LocalBackend(2)
+    killed: list[int] = []
+
+    def kill_on_first(rec: Any) -> None:
+        if not killed:
+            for child in mp.active_children():
+                os.kill(child.pid, signal.SIGKILL)  # the other worker is inside its episode
+                killed.append(child.pid)
+
+    records = ro.run_episodes(task, "random", jobs, workers=backend, on_result=kill_on_first)
+    assert killed and backend.lost_workers == 1
+    assert _rows(records) == _rows(reference)
+    assert [r.actions.tolist() for r in records] == [r.actions.tolist() for r in reference]
+
+
+# ------------------------------------------------------------------------------ Ctrl-C, resume
+def test_ctrl_c_mid_sweep_leaves_the_finished_cells_and_resume_completes_it(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    args = ["sweep-offsets", SMOKE, "--policy", "random", "--x-mm", "-0.3:0.3:0.3", "--y-mm", "0.3",
+            "--episodes-per-cell", "1", "--seed", "2"]  # fmt: skip
+    full = tmp_path / "full.h5"
+    res = runner.invoke(app, [*args, "--workers", "1", "--out", str(full)])
+    assert res.exit_code == 0, res.output
+
+    real_map = be.LocalBackend.map
+
+    def ctrl_c_after_one(self: Any, work: Any, jobs: Any, on_result: Any = None) -> Any:
+        def hit(rec: Any) -> None:
+            on_result(rec)  # the cell is saved here
+            os.kill(os.getpid(), signal.SIGINT)  # as Ctrl-C in a terminal (the workers ignore it)
+
+        return real_map(self, work, jobs, hit)
+
+    part = tmp_path / "part.h5"
+    monkeypatch.setattr(be.LocalBackend, "map", ctrl_c_after_one)
+    res = runner.invoke(app, [*args, "--workers", "2", "--out", str(part)])
+    assert res.exit_code == 130, res.output
+    assert "1 of 3 cells saved" in res.output
+    saved = read_sweep(part)  # a valid sweep file with the finished cell
+    assert saved.grids()["episodes"].sum() == 1 and saved.attrs["workers"] == 2
+    monkeypatch.setattr(be.LocalBackend, "map", real_map)
+    res = runner.invoke(app, [*args, "--workers", "2", "--out", str(part), "--resume"])
+    assert res.exit_code == 0, res.output
+    assert "resumed: 1 cells" in res.output
+    a, b = read_sweep(full), read_sweep(part)
+    assert _rows(a.episodes) == _rows(b.episodes)
+    assert [e.actions.tolist() for e in a.episodes] == [e.actions.tolist() for e in b.episodes]
+
+
+# ------------------------------------------------------------------------------ options, no Ray
+def test_without_ray_the_ray_backend_exits_2_saying_how_to_install_it(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    monkeypatch.setitem(sys.modules, "ray", None)  # `import ray` now raises ImportError
+    base = ["--policy", "oracle", "--out", str(tmp_path / "x.h5"), "--backend", "ray"]
+    _one_error_line(runner.invoke(app, ["evaluate", SMOKE, *base]), 'pip install "stiffrl[ray]"')
+    _one_error_line(
+        runner.invoke(app, ["sweep-offsets", SMOKE, *base, "--x-mm", "0", "--y-mm", "0"]),
+        'pip install "stiffrl[ray]"',
+    )
+    _one_error_line(
+        runner.invoke(app, ["train", SMOKE, "--seeds", "1,2", "--backend", "ray", "--out", str(tmp_path)]),
+        'pip install "stiffrl[ray]"',
+    )
+    assert not any(tmp_path.iterdir())
+
+
+@pytest.mark.parametrize(
+    ("args", "needles"),
+    [
+        (["--backend", "dask"], ["--backend 'dask'", "local, ray"]),
+        (["--ray-address", "auto"], ["--ray-address needs --backend ray"]),
+    ],
+)
+def test_bad_backend_options_exit_2(tmp_path: Path, args: list[str], needles: list[str]) -> None:
+    cmd = ["evaluate", SMOKE, "--policy", "oracle", "--out", str(tmp_path / "x.h5"), *args]
+    _one_error_line(runner.invoke(app, cmd), *needles)
+
+
+@pytest.mark.parametrize(
+    ("args", "needle"),
+    [
+        (["--seeds", "1,x"], "--seeds '1,x': give comma-separated integers"),
+        (["--seeds", "1,1"], "distinct seeds"),
+        (["--seeds", "1,2", "--seed", "3"], "without --seed"),
+    ],
+)
+def test_bad_seeds_exit_2(tmp_path: Path, args: list[str], needle: str) -> None:
+    _one_error_line(runner.invoke(app, ["train", SMOKE, "--out", str(tmp_path), *args]), needle)
+
+
+def test_ray_is_imported_only_for_the_ray_backend() -> None:
+    code = (
+        "import sys; from stiffrl.cli import app; from stiffrl.experiments import backends, rollout, train;"
+        "backends.make_backend('local', 2); assert 'ray' not in sys.modules, 'ray imported'"
+    )
+    subprocess.run([sys.executable, "-c", code], check=True, env={**os.environ})
+
+
+# ------------------------------------------------------------------------------ train --seeds
+@pytest.mark.slow
+def test_train_seeds_in_parallel_equals_training_them_one_by_one(tmp_path: Path) -> None:
+    from stiffrl.agents.dqn import load_policy
+    from stiffrl.io.trainlog import read_trainlog
+
+    base = ["train", SMOKE, "--episodes", "2"]
+    res = runner.invoke(app, [*base, "--seeds", "4,5", "--workers", "2", "--out", str(tmp_path / "multi")])
+    assert res.exit_code == 0, res.output
+    res = runner.invoke(app, [*base, "--seed", "5", "--out", str(tmp_path / "one")])
+    assert res.exit_code == 0, res.output
+    runs = {p.name.split("__")[1]: p for p in (tmp_path / "multi").iterdir()}
+    assert sorted(runs) == ["4", "5"]
+    (single,) = (tmp_path / "one").iterdir()
+    for name in ("task.yaml", "latest.pt", "best.pt", "train.h5"):
+        assert (runs["5"] / name).is_file(), name
+    assert (runs["5"] / "task.yaml").read_text() == (single / "task.yaml").read_text()
+    a, b = read_trainlog(runs["5"] / "train.h5"), read_trainlog(single / "train.h5")
+    for k, v in a.episodes().items():
+        if k != "wall_s":
+            assert np.array_equal(v, b.episodes()[k], equal_nan=True), k
+    for k, v in a.evals().items():
+        assert np.array_equal(v, b.evals()[k], equal_nan=True), k
+    x = np.linspace(-1, 1, 8, dtype=np.float32)
+    pa, pb = load_policy(runs["5"] / "best.pt"), load_policy(single / "best.pt")
+    assert np.array_equal(pa.q_values(x), pb.q_values(x))
+    p4 = load_policy(runs["4"] / "best.pt")
+    assert not np.array_equal(p4.q_values(x), pa.q_values(x))  # another seed, another network
