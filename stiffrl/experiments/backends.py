@@ -237,6 +237,7 @@ class LocalBackend(Backend):
                 initargs=(work,),
             )
             running: dict[Future[Any], int] = {}
+            clean = False
             try:
                 broken = False
                 # At most one job per worker in flight: when the pool breaks, the jobs lost are
@@ -262,8 +263,12 @@ class LocalBackend(Backend):
                         if deaths[k] > self.retries:
                             raise _gave_up(work, k, deaths[k])
                     pending.extendleft(reversed(lost))
+                clean = not broken
             finally:
-                _kill_pool(pool)
+                if clean:
+                    pool.shutdown(wait=True)  # the workers are idle: let them exit on their own
+                else:
+                    _kill_pool(pool)
 
 
 # -------------------------------------------------------------------------------------- ray
