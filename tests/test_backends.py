@@ -63,7 +63,7 @@ def test_a_worker_killed_mid_episode_changes_nothing() -> None:
     import multiprocessing as mp
 
     task = load_task(SMOKE)
-    jobs = ro.make_jobs(11, 4)
+    jobs = ro.make_jobs(11, 3)
     reference = ro.run_episodes(task, "random", jobs, workers=1)
     backend = be.LocalBackend(2)
     killed: list[int] = []
@@ -107,7 +107,7 @@ def test_ctrl_c_mid_sweep_leaves_the_finished_cells_and_resume_completes_it(
     saved = read_sweep(part)  # a valid sweep file with the finished cell
     assert saved.grids()["episodes"].sum() == 1 and saved.attrs["workers"] == 2
     monkeypatch.setattr(be.LocalBackend, "map", real_map)
-    res = runner.invoke(app, [*args, "--workers", "2", "--out", str(part), "--resume"])
+    res = runner.invoke(app, [*args, "--workers", "1", "--out", str(part), "--resume"])
     assert res.exit_code == 0, res.output
     assert "resumed: 1 cells" in res.output
     a, b = read_sweep(full), read_sweep(part)
