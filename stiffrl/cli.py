@@ -68,7 +68,7 @@ BackendOpt = Annotated[
     typer.Option(
         "--backend",
         help="Where the jobs run: local (a process pool of --workers) or ray (a Ray cluster; "
-        'pip install "stiffrl[ray]"). Results are identical.',
+        'pip install "stiffrl\\[ray]"). Results are identical.',
     ),
 ]
 RayAddressOpt = Annotated[
