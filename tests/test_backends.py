@@ -138,6 +138,7 @@ def test_without_ray_the_ray_backend_exits_2_saying_how_to_install_it(
     [
         (["--backend", "dask"], ["--backend 'dask'", "local, ray"]),
         (["--ray-address", "auto"], ["--ray-address needs --backend ray"]),
+        (["--backend", "ray", "--ray-address", "127.0.0.1:9"], ["--ray-address 127.0.0.1:9", "no Ray head"]),
     ],
 )
 def test_bad_backend_options_exit_2(tmp_path: Path, args: list[str], needles: list[str]) -> None:

@@ -27,6 +27,7 @@ from __future__ import annotations
 import contextlib
 import os
 import signal
+import socket
 import sys
 import uuid
 from abc import ABC, abstractmethod
@@ -333,6 +334,8 @@ class RayBackend(Backend):
                 kwargs["num_cpus"] = self.workers
             else:
                 kwargs["address"] = self.address
+            if self.address is not None:
+                self._check_reachable(self.address)
             try:
                 ray.init(**kwargs)
             except (ConnectionError, RuntimeError, ValueError) as exc:
@@ -345,6 +348,18 @@ class RayBackend(Backend):
             self.workers = max(1, int(ray.cluster_resources().get("CPU", 1)))
         self._depth += 1
         return self
+
+    @staticmethod
+    def _check_reachable(address: str) -> None:
+        """Refuse a ``HOST:PORT`` nothing listens on (``ray.init`` would retry it for minutes)."""
+        host, sep, port = address.rpartition(":")
+        if not sep or not port.isdigit() or "://" in address:
+            return  # "auto", a ray:// client address …: left to Ray
+        try:
+            socket.create_connection((host, int(port)), timeout=5).close()
+        except OSError as exc:
+            why = exc.strerror or type(exc).__name__
+            raise BackendError(f"--ray-address {address}: no Ray head answers there ({why})") from None
 
     def __exit__(self, *exc: object) -> None:
         self._depth -= 1
