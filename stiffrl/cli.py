@@ -91,13 +91,13 @@ def validate(
 
 
 def _parse_periods(text: str) -> tuple[float, ...]:
+    """``--periods`` in ms → seconds (the parsing is the sampling study's)."""
+    from stiffrl.experiments.study import parse_periods_ms
+
     try:
-        periods = tuple(float(p) for p in text.split(",") if p.strip())
-    except ValueError:
-        raise UsageError(f"--periods: {text!r} is not a comma-separated list of milliseconds") from None
-    if not periods or any(p <= 0 for p in periods):
-        raise UsageError(f"--periods: {text!r}: give positive periods in ms, e.g. 1,2,5,20")
-    return tuple(p * 1e-3 for p in periods)
+        return tuple(p * 1e-3 for p in parse_periods_ms(text))
+    except ValueError as exc:
+        raise UsageError(str(exc)) from None
 
 
 @app.command("design-stiffness")
@@ -818,6 +818,138 @@ def plot_actions(
     if amap.skipped:
         console.print(f"{amap.skipped} episodes without traces skipped")
     console.print(f"wrote {target}")
+
+
+# ------------------------------------------------------------------------------ studies
+study_app = typer.Typer(
+    help="Studies: the same episodes with one setting varied.", no_args_is_help=True, add_completion=False
+)
+app.add_typer(study_app, name="study")
+
+
+def _print_study(study: Any, title: str) -> None:
+    from rich.table import Table
+
+    t = Table(title=title)
+    for col in (
+        "admittance period",
+        "success",
+        "unstable",
+        "recognition of contact",
+        "max |f_z − f̄_z|",
+        "mean |f_z − f̄_z|",
+        "execution time",
+    ):
+        t.add_column(col, justify="right")
+    for s in study.summaries():
+        rec = _fmt(s["recognition_mean_ms"], 0)
+        t.add_row(
+            f"{s['period_ms']:g} ms",
+            f"{s['successes']}/{s['episodes']}",
+            str(s["unstable"]),
+            f"{rec} ms ({s['recognised']}/{s['contacted']})" if rec != "—" else f"— (0/{s['contacted']})",
+            f"{_fmt(s['max_dev_mean_N'], 2)} N",
+            f"{_fmt(s['mean_dev_mean_N'], 2)} N",
+            f"{_fmt(s['mean_time_s'], 2)} s",
+        )
+    console.print(t)
+    console.print(
+        "recognition: contact → first agent step with another stiffness (mean over the episodes that "
+        "switched / made contact); deviations: F/T f_z over [contact, end of search], mean over "
+        "episodes of each episode's max / mean (docs/study.md)"
+    )
+
+
+@study_app.command("sampling")
+@user_errors
+def study_sampling(
+    task: TaskArg,
+    periods: Annotated[
+        str, typer.Option("--periods", help="Admittance-model periods to compare, ms (comma-separated).")
+    ] = "1,2,5,20",
+    episodes: Annotated[int, typer.Option(min=1, help="Episodes per period (the same seeds at each).")] = 10,
+    policy: Annotated[
+        str, typer.Option(help="oracle (default), random, fixed:NAME, or a policy file (RUN_DIR/best.pt).")
+    ] = "oracle",
+    seed: Annotated[
+        int, typer.Option(help="Run seed; episode i is seeded from (seed, i) at every period.")
+    ] = 0,
+    out: Annotated[
+        Path | None, typer.Option(help="Study file (HDF5), written atomically after each period.")
+    ] = None,
+    offset_mm: OffsetOpt = None,
+    tilt_deg: TiltOpt = None,
+    workers: WorkersOpt = None,
+    as_json: Annotated[bool, typer.Option("--json", help="Print the study as JSON.")] = False,
+) -> None:
+    """The paper's Table II: recognition time and force deviation during contact per admittance period.
+
+    Every period runs the same episodes (paired seeds). Ctrl-C keeps the periods already written to --out.
+    """
+    from stiffrl.experiments import study as study_lib
+    from stiffrl.io.study import write_study
+
+    try:
+        period_list = study_lib.parse_periods_ms(periods)
+    except ValueError as exc:
+        raise UsageError(str(exc)) from None
+    t = load_task(task)
+    _policy_arg(t, policy)
+    for p in period_list:  # every period must fit before anything runs
+        try:
+            study_lib.period_task(t, p)
+        except TaskError as exc:
+            raise UsageError(f"--periods: {exc}") from None
+    n_workers = _workers(workers)
+    attrs = {
+        "kind": "sampling",
+        "stiffrl_version": __version__,
+        "task_name": t.name,
+        "task_file": str(task),
+        "task_yaml": t.to_yaml(),
+        "policy": policy,
+        "seed": seed,
+        "episodes": episodes,
+        "workers": n_workers,
+        "metric_definitions": study_lib.METRIC_DEFINITIONS,
+    }
+
+    def save(study: Any) -> None:
+        if out is not None:
+            write_study(
+                out,
+                attrs,
+                [(p.period_ms, p.task.to_yaml(), p.summary(), p.records, p.metrics) for p in study.periods],
+                study_lib.METRIC_UNITS,
+            )
+
+    with _progress() as bar:
+        tid = bar.add_task("study", total=episodes * len(period_list), status="")
+
+        def on_result(period: float, rec: Any) -> None:
+            bar.update(tid, advance=1, status=f"{period:g} ms")
+
+        try:
+            study = study_lib.run_sampling_study(
+                t,
+                period_list,
+                policy,
+                episodes,
+                seed,
+                n_workers,
+                _reset_options(offset_mm, tilt_deg),
+                on_result=on_result,
+                on_period=save,
+            )
+        except KeyboardInterrupt:
+            err_console.print("interrupted" + (f": the finished periods are in {out}" if out else ""))
+            raise typer.Exit(code=130) from None
+    if as_json:
+        sys.stdout.write(json.dumps(study_lib.study_json(study), indent=1) + "\n")
+        return
+    _print_study(study, f"{t.name}: sampling study, {policy}, {episodes} episodes per period, seed {seed}")
+    if out is not None:
+        console.print(f"wrote {out}")
 
 
 if __name__ == "__main__":  # pragma: no cover

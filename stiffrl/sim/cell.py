@@ -133,13 +133,9 @@ class AssemblyCell:
         )
         phys = self.task.physics
         if phys.contact_stiffness_N_per_m is not None:
-            # N/m and N·s/m carry force per length: the same numbers in any length unit
-            p.changeDynamics(
-                self.hole,
-                -1,
-                contactStiffness=phys.contact_stiffness_N_per_m,
-                contactDamping=phys.contact_damping_Ns_per_m,
-                physicsClientId=c,
+            assert phys.contact_damping_Ns_per_m is not None
+            scene.set_contact_compliance(
+                c, self.hole, self.units, phys.contact_stiffness_N_per_m, phys.contact_damping_Ns_per_m
             )
         self.robot.reset_joints(q0)
         tip, rot, _ = self.chain.forward_jacobian(q0)

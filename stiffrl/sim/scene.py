@@ -466,6 +466,34 @@ def build_hole(
     return body
 
 
+def set_contact_compliance(
+    client: int, body: int, units: Units, stiffness_N_per_m: float, damping_Ns_per_m: float
+) -> None:
+    """Make every contact of ``body`` a spring-damper: normal force k·depth + c·(depth rate).
+
+    Bullet then solves that body's contacts with ERP = h·k/(h·k + c) and CFM = 1/(h·k + c) instead of
+    the global contact ERP (the ODE soft-constraint form of a spring k and damper c at step h). A
+    contact pair combines the two bodies' values in series for k and in sum for c; a body never set
+    keeps k = ∞ and c = 0.1 (Bullet's defaults), so with one soft body the pair has k and c + 0.1
+    sim units (N·s/m: 0.1 N·s/m). Force per length is scale-free, so the numbers are the same in any
+    world length unit; ``docs/physics.md`` has the static-deflection check (depth = F/k).
+
+    Args:
+        client: pybullet client id.
+        body: the body (its base link).
+        units: the world's units.
+        stiffness_N_per_m: contact stiffness k (N/m).
+        damping_Ns_per_m: contact damping c (N·s/m).
+    """
+    p.changeDynamics(
+        body,
+        -1,
+        contactStiffness=stiffness_N_per_m * units.linear_stiffness,
+        contactDamping=damping_Ns_per_m * units.force / units.length,
+        physicsClientId=client,
+    )
+
+
 # ------------------------------------------------------------------------------------- rigid hold
 #: Rotational inertia of the two-axis hold's carriage (kg·m²), 10⁶ times the peg's.
 CARRIAGE_INERTIA_KG_M2 = 10.0
