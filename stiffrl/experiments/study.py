@@ -7,13 +7,13 @@ with the 1 kHz traces on. A paired comparison: the period is the only thing that
 
 Metrics per episode (``docs/study.md`` defines them with units and windows):
 
-* **recognition time of contact** — from the contact time (first 1 kHz sample with |F| above
-  ``termination.contact_threshold_N``) to the start of the first agent step whose stiffness differs
-  from the one in effect at contact (DESIGN §4; the paper: "the time interval between the contact time
-  and the time the agent selected the action for contact"). ``None`` when the policy never switched
-  after contact.
+* **recognition time of contact** — from the contact time (first 1 kHz sample with the true
+  contact force above ``termination.contact_threshold_N``; see :func:`touch_time`) to the start of
+  the first agent step whose stiffness differs from the one in effect at contact (DESIGN §4; the
+  paper: "the time interval between the contact time and the time the agent selected the action for
+  contact"). ``None`` when the policy never switched after contact.
 * **max / mean force deviation during contact** — max and mean of |f_z − f̄_z| over the contact
-  window [t_contact, t_search_end] (to the episode's end where the search never ended), f_z the wrist
+  window [t_touch, t_search_end] (to the episode's end where the search never ended), f_z the wrist
   F/T reading the controller sees (1 kHz samples), f̄_z its mean over the same window.
 
 Nothing here runs the simulator directly; the episodes go through ``run_episodes``.
@@ -39,6 +39,7 @@ UNSTABLE_REASONS = ("force", "torque", "unstable")
 
 #: Per-episode metric columns the study adds to each period's episode rows, with units.
 METRIC_UNITS: dict[str, str] = {
+    "t_touch_s": "s",
     "recognition_s": "s",
     "max_dev_N": "N",
     "mean_dev_N": "N",
@@ -49,13 +50,16 @@ METRIC_UNITS: dict[str, str] = {
 
 #: The definitions stored with every study file (docs/study.md has them in full).
 METRIC_DEFINITIONS: dict[str, str] = {
-    "t_contact_s": "first 1 kHz sample with |F| (F/T reading) above termination.contact_threshold_N, s",
+    "t_touch_s": (
+        "contact time: first 1 kHz sample whose true contact force |F_contact| (simulator ground truth) "
+        "exceeds termination.contact_threshold_N, s"
+    ),
     "recognition_s": (
-        "from t_contact to the start j*T_agent of the first agent step whose stiffness index differs "
-        "from the one in effect at t_contact (step ceil(t_contact/T_agent)-1), s; NaN: no switch"
+        "from t_touch to the start j*T_agent of the first agent step whose stiffness index differs "
+        "from the one in effect at t_touch (step ceil(t_touch/T_agent)-1), s; NaN: no switch"
     ),
     "max_dev_N": (
-        "max over [t_contact, t_search_end] (to t_end if the search never ended) of |f_z - mean f_z|, "
+        "max over [t_touch, t_search_end] (to t_end if the search never ended) of |f_z - mean f_z|, "
         "f_z the F/T reading at the tip (world z, 1 kHz), N"
     ),
     "mean_dev_N": "mean over the same window of |f_z - mean f_z|, N",
@@ -184,34 +188,51 @@ def _finite(v: Any) -> float | None:
     return v if math.isfinite(v) else None
 
 
-def episode_metrics(rec: EpisodeRecord, agent_period_s: float) -> dict[str, float | None]:
+def touch_time(t: np.ndarray, contact_wrench: np.ndarray, threshold_N: float) -> float | None:
+    """First sample time (s) whose true contact force magnitude exceeds ``threshold_N``; None if none.
+
+    The episode's own ``t_contact`` is judged on the F/T reading, which a noisy sensor (σ ≳ 0.2 N per
+    axis against a 0.5 N threshold) crosses in free flight; the simulator's contact force does not.
+    """
+    f = np.asarray(contact_wrench, dtype=float)[:, :3]
+    above = np.flatnonzero(np.einsum("ij,ij->i", f, f) > threshold_N * threshold_N)
+    return float(t[above[0]]) if above.size else None
+
+
+def episode_metrics(rec: EpisodeRecord, agent_period_s: float, threshold_N: float) -> dict[str, float | None]:
     """The study's metrics for one recorded episode (keys :data:`METRIC_UNITS`).
+
+    Args:
+        rec: the episode, with its 1 kHz traces (``t``, ``wrench``, ``contact_wrench``).
+        agent_period_s: the agent's decision period (s).
+        threshold_N: the contact threshold (the task's ``termination.contact_threshold_N``).
 
     Raises:
         ValueError: the record has no traces (the study needs them).
     """
     s = rec.summary
-    t_c = _finite(s.get("t_contact_s"))
-    t_stop = _finite(s.get("t_search_end_s"))
-    if t_stop is None:
-        t_stop = _finite(s.get("t_end_s"))
     out: dict[str, float | None] = dict.fromkeys(METRIC_UNITS)
+    tr = rec.traces
+    if tr is None or not {"t", "wrench", "contact_wrench"} <= set(tr):
+        if s.get("failure_reason") in ("error", "unreachable") or not s.get("steps"):
+            return out
+        raise ValueError("the sampling study needs the episodes' 1 kHz traces (record=True)")
+    t = np.asarray(tr["t"], dtype=float)
+    if len(t) == 0:
+        return out
+    t_c = touch_time(t, tr["contact_wrench"], threshold_N)
+    out["t_touch_s"] = t_c
     out["recognition_s"] = recognition_time(rec.actions, t_c, agent_period_s)
     if t_c is None:
         return out
-    tr = rec.traces
-    if tr is None or "wrench" not in tr or "t" not in tr:
-        if s.get("failure_reason") == "error" or not s.get("steps"):
-            return out
-        raise ValueError("the sampling study needs the episodes' 1 kHz traces (record=True)")
-    if len(tr["t"]) == 0:
-        return out
-    out["max_dev_N"], out["mean_dev_N"] = force_deviation(tr["t"], tr["wrench"][:, 2], t_c, t_stop)
-    if "contact_wrench" in tr:
-        out["max_dev_contact_N"], out["mean_dev_contact_N"] = force_deviation(
-            tr["t"], tr["contact_wrench"][:, 2], t_c, t_stop
-        )
-    out["contact_window_s"] = (t_stop if t_stop is not None else float(tr["t"][-1])) - t_c
+    t_stop = _finite(s.get("t_search_end_s"))
+    if t_stop is None or t_stop < t_c:
+        t_stop = float(t[-1])
+    out["max_dev_N"], out["mean_dev_N"] = force_deviation(t, tr["wrench"][:, 2], t_c, t_stop)
+    out["max_dev_contact_N"], out["mean_dev_contact_N"] = force_deviation(
+        t, tr["contact_wrench"][:, 2], t_c, t_stop
+    )
+    out["contact_window_s"] = t_stop - t_c
     return out
 
 
@@ -266,7 +287,7 @@ def summarise_period(
     def col(key: str) -> list[float]:
         return [float(m[key]) for m in metrics if m.get(key) is not None]
 
-    contacted = sum(1 for r in records if _finite(r.summary.get("t_contact_s")) is not None)
+    contacted = sum(1 for m in metrics if m.get("t_touch_s") is not None)
     unstable = sum(base["failures"].get(k, 0) for k in UNSTABLE_REASONS)
     rec_t = col("recognition_s")
     return {
@@ -321,11 +342,12 @@ def run_sampling_study(
     tasks = [(float(p), period_task(task, p)) for p in periods_ms]
     jobs = ro.make_jobs(seed, episodes, reset_options)  # the same seeds at every period: paired
     agent_period_s = task.agent.period_ms * 1e-3
+    threshold = task.termination.contact_threshold_N
     study = SamplingStudy(task, policy, seed, episodes, [])
     for period, t_p in tasks:
         cb = None if on_result is None else (lambda rec, _p=period: on_result(_p, rec))
         records = ro.run_episodes(t_p, policy, jobs, workers=workers, record=True, on_result=cb)
-        metrics = [episode_metrics(r, agent_period_s) for r in records]
+        metrics = [episode_metrics(r, agent_period_s, threshold) for r in records]
         study.periods.append(PeriodResult(period, t_p, records, metrics))
         if on_period is not None:
             on_period(study)

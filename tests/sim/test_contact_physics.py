@@ -482,3 +482,73 @@ def test_jam_formula_reference_values():
     assert jam_depth_geometric_m(10.07 * MM, 10.05 * MM, math.radians(0.5)) == pytest.approx(
         2.3357 * MM, abs=1e-7
     )
+
+
+# ----------------------------------------------------------------------------- soft contact
+def _pressed_on_the_block(client, settings, body: int, push_n: float, steps: int) -> None:
+    units = settings.units
+    for _ in range(steps):
+        com = p.getBasePositionAndOrientation(body, physicsClientId=client)[0]
+        p.applyExternalForce(
+            body, -1, [0, 0, -push_n * units.force], com, p.WORLD_FRAME, physicsClientId=client
+        )
+        p.stepSimulation(physicsClientId=client)
+
+
+@pytest.mark.parametrize("length_scale", [1000.0, 1.0])
+def test_soft_contact_deflects_by_force_over_stiffness(length_scale):
+    """One contact point (a ball on the block's top face): static depth = (push + weight) / k."""
+    from stiffrl.sim.scene import set_contact_compliance
+    from stiffrl.sim.units import Units
+
+    settings = PhysicsSettings(units=Units(length_scale))
+    units, s = settings.units, settings.units.length
+    client = connect(settings)
+    try:
+        hole = build_hole(client, units, 10.07 * MM, 20 * MM, 12 * MM, 16, (0, 0, 0), 0.3)
+        k, c, mass, push, r = 1e5, 60.0, 0.1, 5.0, 3 * MM
+        set_contact_compliance(client, hole, units, k, c)
+        info = p.getDynamicsInfo(hole, -1, physicsClientId=client)
+        assert (info[9], info[8]) == pytest.approx((k, c))  # contact stiffness, damping as set (N/m, N·s/m)
+        shape = p.createCollisionShape(p.GEOM_SPHERE, radius=r * s, physicsClientId=client)
+        ball = p.createMultiBody(mass, shape, basePosition=[11 * MM * s, 0, r * s], physicsClientId=client)
+        _pressed_on_the_block(client, settings, ball, push, 400)
+        depth = r - p.getBasePositionAndOrientation(ball, physicsClientId=client)[0][2] / s
+        assert depth == pytest.approx((push + mass * G) / k, rel=0.01)  # 59.8 µm
+    finally:
+        disconnect(client)
+
+
+def test_soft_contact_stiffness_is_per_contact_point():
+    """A flat peg face on the block: every contact point carries k × its own depth, so the face (n
+    points in parallel) is n times stiffer than one point and deflects by about F / (n k)."""
+    from stiffrl.sim.scene import set_contact_compliance
+
+    settings = PhysicsSettings()
+    units = settings.units
+    client = connect(settings)
+    try:
+        hole = build_hole(
+            client, units, 10.07 * MM, 20 * MM, 12 * MM, 16, (0, 0, 0), 0.3,
+            collision_margin_m=settings.collision_margin_m,
+        )  # fmt: skip
+        k, c, mass, push = 1e5, 200.0, 0.1, 5.0
+        set_contact_compliance(client, hole, units, k, c)
+        geometry = PegGeometry(10.05 * MM, 40 * MM, 0.0)
+        peg = build_peg(
+            client, units, geometry.diameter_m, geometry.length_m, 0.0, mass, 1.0, (11 * MM, 0, 0),
+            collision_margin_m=settings.collision_margin_m,
+        )  # fmt: skip
+        _pressed_on_the_block(client, settings, peg, push, 1000)
+        points = p.getContactPoints(peg, hole, physicsClientId=client)
+        normal = np.array([cp[9] for cp in points]) / units.force
+        depth = -np.array([cp[8] for cp in points]) / units.length
+        loaded = normal > 1e-3
+        assert loaded.sum() >= 8
+        np.testing.assert_allclose(normal[loaded], k * depth[loaded], rtol=0.03)
+        assert normal.sum() == pytest.approx(push + mass * G, rel=5e-3)
+        tip, _ = get_tip_pose(client, peg, geometry.com_from_tip_m, units)
+        assert -tip[2] < 0.1 * (push + mass * G) / k  # far less than one point's F/k (59.8 µm)
+        assert -tip[2] == pytest.approx(depth[loaded].mean(), rel=0.3)
+    finally:
+        disconnect(client)
