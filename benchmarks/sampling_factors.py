@@ -15,6 +15,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import re
 import sys
 import time
 from pathlib import Path
@@ -29,7 +30,7 @@ def parse_variant(text: str) -> tuple[str, dict[str, object]]:
     """``NAME:KEY=VALUE,…`` → (name, overrides)."""
     name, _, rest = text.partition(":")
     over: dict[str, object] = {}
-    for item in filter(None, (s.strip() for s in rest.split(","))):
+    for item in filter(None, (s.strip() for s in re.split(r",(?=[A-Za-z_][\w.]*=)", rest))):
         key, eq, value = item.partition("=")
         if not eq:
             raise SystemExit(f"--variant {text!r}: {item!r} is not KEY=VALUE")
@@ -68,7 +69,7 @@ def main(argv: list[str] | None = None) -> int:
                 f" ({s['recognised']})  maxdev {_f(s['max_dev_mean_N'])} N"
                 f"  meandev {_f(s['mean_dev_mean_N'])} N"
                 f"  contact maxdev {_f(s['max_dev_contact_mean_N'])}"
-                f" / mean {_f(s['mean_dev_contact_mean_N'])} N"
+                f" / mean {_f(s['mean_dev_contact_mean_N'])} N  ripple {_f(s['ripple_rms_mean_N'], 3)} N"
                 f"  t {_f(s['mean_time_s'])} s  fail {s['failures']}",
                 flush=True,
             )

@@ -838,6 +838,7 @@ def _print_study(study: Any, title: str) -> None:
         "recognition of contact",
         "max |f_z − f̄_z|",
         "mean |f_z − f̄_z|",
+        "ripple (rms)",
         "execution time",
     ):
         t.add_column(col, justify="right")
@@ -850,13 +851,14 @@ def _print_study(study: Any, title: str) -> None:
             f"{rec} ms ({s['recognised']}/{s['contacted']})" if rec != "—" else f"— (0/{s['contacted']})",
             f"{_fmt(s['max_dev_mean_N'], 2)} N",
             f"{_fmt(s['mean_dev_mean_N'], 2)} N",
+            f"{_fmt(s['ripple_rms_mean_N'], 3)} N",
             f"{_fmt(s['mean_time_s'], 2)} s",
         )
     console.print(t)
     console.print(
-        "recognition: contact → first agent step with another stiffness (mean over the episodes that "
-        "switched / made contact); deviations: F/T f_z over [contact, end of search], mean over "
-        "episodes of each episode's max / mean (docs/study.md)"
+        "recognition: true contact → first agent step with another stiffness (mean over the episodes "
+        "that switched / made contact); deviations: F/T f_z over [contact, end of search], mean over "
+        "episodes of each episode's max / mean; ripple: f_z minus its 50 ms moving mean (docs/study.md)"
     )
 
 

@@ -46,6 +46,7 @@ METRIC_UNITS: dict[str, str] = {
     "max_dev_contact_N": "N",
     "mean_dev_contact_N": "N",
     "contact_window_s": "s",
+    "ripple_rms_N": "N",
 }
 
 #: The definitions stored with every study file (docs/study.md has them in full).
@@ -66,6 +67,10 @@ METRIC_DEFINITIONS: dict[str, str] = {
     "max_dev_contact_N": "as max_dev_N on the true contact force (simulator ground truth), N",
     "mean_dev_contact_N": "as mean_dev_N on the true contact force, N",
     "contact_window_s": "length of that window, s",
+    "ripple_rms_N": (
+        "diagnostic: RMS over the same window of f_z minus its centred 50 ms moving mean (the "
+        "oscillation without the slow rise of the pressing force), N"
+    ),
     "execution_time_s": "t_insert_end - t_contact (successes only), s",
 }
 
@@ -181,6 +186,28 @@ def force_deviation(
     return float(dev.max()), float(dev.mean())
 
 
+#: Length of the moving mean that :func:`ripple_rms` removes (s).
+RIPPLE_WINDOW_S = 0.05
+
+
+def ripple_rms(t: np.ndarray, fz: np.ndarray, t_start: float, t_stop: float, dt: float) -> float | None:
+    """RMS of f_z minus its centred :data:`RIPPLE_WINDOW_S` moving mean over ``[t_start, t_stop]`` (N).
+
+    A diagnostic beside the paper's deviations: it keeps the oscillation and drops the slow rise of
+    the pressing force. The moving mean is taken over the whole trace (edges: the available samples).
+    """
+    t = np.asarray(t, dtype=float)
+    f = np.asarray(fz, dtype=float)
+    n = max(1, round(RIPPLE_WINDOW_S / dt))
+    kernel = np.ones(n)
+    smooth = np.convolve(f, kernel, mode="same") / np.convolve(np.ones_like(f), kernel, mode="same")
+    sel = (t >= t_start - 1e-12) & (t <= t_stop + 1e-12)
+    if not np.any(sel):
+        return None
+    r = f[sel] - smooth[sel]
+    return float(np.sqrt(np.mean(r * r)))
+
+
 def _finite(v: Any) -> float | None:
     if v is None:
         return None
@@ -233,6 +260,8 @@ def episode_metrics(rec: EpisodeRecord, agent_period_s: float, threshold_N: floa
         t, tr["contact_wrench"][:, 2], t_c, t_stop
     )
     out["contact_window_s"] = t_stop - t_c
+    dt = float(t[1] - t[0]) if len(t) > 1 else 1e-3
+    out["ripple_rms_N"] = ripple_rms(t, tr["wrench"][:, 2], t_c, t_stop, dt)
     return out
 
 
@@ -308,6 +337,7 @@ def summarise_period(
         "mean_dev_mean_N": _mean(col("mean_dev_N")),
         "max_dev_contact_mean_N": _mean(col("max_dev_contact_N")),
         "mean_dev_contact_mean_N": _mean(col("mean_dev_contact_N")),
+        "ripple_rms_mean_N": _mean(col("ripple_rms_N")),
         "max_force_N": base["max_force_N"],
     }
 

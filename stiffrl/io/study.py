@@ -8,13 +8,14 @@
                                     episodes, successes, success_rate, unstable, contacted, recognised,
                                     mean_time_s, median_time_s, recognition_mean_ms,
                                     recognition_median_ms, max_dev_mean_N, max_dev_max_N, mean_dev_mean_N,
-                                    max_dev_contact_mean_N, mean_dev_contact_mean_N, max_force_N (NaN
+                                    max_dev_contact_mean_N, mean_dev_contact_mean_N, ripple_rms_mean_N,
+                                    max_force_N (NaN
                                     where undefined), failures (JSON per period)
     /periods/<k:02d>/               attrs: period_ms, task_yaml (the validated task at this period)
     /periods/<k:02d>/episodes/<f>   per-episode rows, episode order: the results file's /summary
-                                    columns (docs/results-files.md) plus recognition_s, max_dev_N,
-                                    mean_dev_N, max_dev_contact_N, mean_dev_contact_N,
-                                    contact_window_s (NaN where undefined)
+                                    columns (docs/results-files.md) plus t_touch_s, recognition_s,
+                                    max_dev_N, mean_dev_N, max_dev_contact_N, mean_dev_contact_N,
+                                    contact_window_s, ripple_rms_N (NaN where undefined)
     /periods/<k:02d>/actions/<i:06d>  (steps,) int16: each episode's stiffness index per agent step
 
 No 1 kHz traces are stored (``stiffrl rollout`` with the period set in the task keeps them).
@@ -56,6 +57,7 @@ SUMMARY_FIELDS = (
     "mean_dev_mean_N",
     "max_dev_contact_mean_N",
     "mean_dev_contact_mean_N",
+    "ripple_rms_mean_N",
     "max_force_N",
 )
 _INT_FIELDS = {"episodes", "successes", "unstable", "contacted", "recognised"}
