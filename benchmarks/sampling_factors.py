@@ -8,7 +8,9 @@ deviation during contact (docs/study.md). Every variant's settings are printed w
         --variant base --variant 'grasp1e5:grasp.translational_stiffness_N_per_m=1e5' ...
 
 A variant is ``NAME:KEY=VALUE,KEY=VALUE`` (dotted task paths, YAML values); ``NAME`` alone is the
-base task. ``--jsonl FILE`` appends one JSON line per (variant, period) summary.
+base task. ``--jsonl FILE`` appends one JSON line per (variant, period) summary;
+``python benchmarks/sampling_factors.py --markdown FILE.jsonl …`` prints those lines as the README's
+Markdown table (one row per variant, one column group per period).
 """
 
 from __future__ import annotations
@@ -42,7 +44,43 @@ def _f(v: float | None, digits: int = 2) -> str:
     return "—" if v is None else f"{v:.{digits}f}"
 
 
+def markdown(paths: list[Path]) -> str:
+    """The README table from ``--jsonl`` files. Each cell: successes/episodes (unstable), max / mean
+    deviation / ripple (N), recognition time (ms); a variant's latest line per period wins."""
+    rows: dict[str, dict[float, dict]] = {}
+    settings: dict[str, dict] = {}
+    for path in paths:
+        for line in path.read_text().splitlines():
+            r = json.loads(line)
+            rows.setdefault(r["variant"], {})[float(r["period_ms"])] = r
+            settings[r["variant"]] = r["overrides"]
+    periods = sorted({p for v in rows.values() for p in v})
+    head = "| variant | settings changed from the task | " + " | ".join(f"{p:g} ms" for p in periods) + " |"
+    out = [head, "|---|---|" + "---|" * len(periods)]
+    for name, per in rows.items():
+        over = ", ".join(f"`{k}` = {v}" for k, v in settings[name].items()) or "—"
+        cells = []
+        for p in periods:
+            r = per.get(p)
+            if r is None:
+                cells.append("")
+                continue
+            unstable = f" ({r['unstable']} unst.)" if r["unstable"] else ""
+            cells.append(
+                f"{r['successes']}/{r['episodes']}{unstable} · {_f(r['max_dev_mean_N'], 1)} / "
+                f"{_f(r['mean_dev_mean_N'])} / {_f(r['ripple_rms_mean_N'])} N · "
+                f"{_f(r['recognition_mean_ms'], 0)} ms"
+            )
+        out.append(f"| {name} | {over} | " + " | ".join(cells) + " |")
+    return "\n".join(out)
+
+
 def main(argv: list[str] | None = None) -> int:
+    if argv is None:
+        argv = sys.argv[1:]
+    if argv and argv[0] == "--markdown":
+        print(markdown([Path(a) for a in argv[1:]]))
+        return 0
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("task", type=Path)
     ap.add_argument("--episodes", type=int, default=10)
