@@ -141,7 +141,7 @@ def _study(tmp_path: Path, name: str, periods: str, workers: int) -> tuple[dict,
     return json.loads(res.output[res.output.index("{") :]), out
 
 
-def test_sampling_study_end_to_end_and_paired(tmp_path: Path) -> None:
+def test_sampling_study_end_to_end_paired_and_worker_independent(tmp_path: Path) -> None:
     data, out = _study(tmp_path, "w1", "1,5", workers=1)
     assert [p["period_ms"] for p in data["periods"]] == [1.0, 5.0]
     p1, p5 = data["periods"]
@@ -183,7 +183,9 @@ def test_sampling_study_end_to_end_and_paired(tmp_path: Path) -> None:
             "success",
             "steps",
             "t_contact_s",
+            "t_touch_s",
             "recognition_s",
+            "ripple_rms_N",
             "max_dev_N",
             "mean_dev_N",
         ):
