@@ -858,7 +858,8 @@ def _print_study(study: Any, title: str) -> None:
     console.print(
         "recognition: true contact → first agent step with another stiffness (mean over the episodes "
         "that switched / made contact); deviations: F/T f_z over [contact, end of search], mean over "
-        "episodes of each episode's max / mean; ripple: f_z minus its 50 ms moving mean (docs/study.md)"
+        "episodes of each episode's max / mean; ripple: f_z minus its 50 ms moving mean (docs/study.md)",
+        markup=False,
     )
 
 

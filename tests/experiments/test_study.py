@@ -135,7 +135,7 @@ def _study(tmp_path: Path, name: str, periods: str, workers: int) -> tuple[dict,
     res = runner.invoke(
         app,
         ["study", "sampling", str(TASKS / "peg-smoke.yaml"), "--periods", periods, "--episodes", "2",
-         "--seed", "3", "--workers", str(workers), "--out", str(out), "--json"],
+         "--seed", "3", "--workers", str(workers), "--offset-mm", "-0.8", "0.8", "--out", str(out), "--json"],
     )  # fmt: skip
     assert res.exit_code == 0, res.output
     return json.loads(res.output[res.output.index("{") :]), out
@@ -161,6 +161,7 @@ def test_sampling_study_end_to_end_paired_and_worker_independent(tmp_path: Path)
         assert yaml.safe_load(sp.task_yaml)["admittance"]["period_ms"] == sp.period_ms
         assert sp.summary["successes"] == js["successes"] == int(sp.rows["success"].sum())
         assert sp.summary["episodes"] == 2
+        assert sp.summary["recognised"] == 2  # from (−0.8, 0.8) mm the oracle starts in K1 and switches
         # the stored recognition time is the hand rule applied to the stored actions and contact time
         for i, acts in enumerate(sp.actions):
             t_c = sp.rows["t_touch_s"][i]
