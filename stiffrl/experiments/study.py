@@ -299,10 +299,6 @@ def _mean(v: list[float]) -> float | None:
     return statistics.fmean(v) if v else None
 
 
-def _median(v: list[float]) -> float | None:
-    return statistics.median(v) if v else None
-
-
 def summarise_period(
     period_ms: float, records: Sequence[EpisodeRecord], metrics: Sequence[dict[str, float | None]]
 ) -> dict[str, Any]:
