@@ -673,7 +673,7 @@ class Task(_Model):
             raise ValueError(f"spiral.stiffness: no matrix named {self.spiral.stiffness!r}")
         names = self.action_names
         for role, name in self.oracle.roles.model_dump().items():
-            if name not in names and "roles" in self.oracle.model_fields_set:
+            if name not in names and self.oracle.roles != OracleRoles():  # the defaults name K1–K4
                 raise ValueError(
                     f"oracle.roles.{role}: no action named {name!r} (actions: {', '.join(names)})"
                 )
@@ -752,7 +752,9 @@ class Task(_Model):
 
     def to_yaml(self) -> str:
         """The resolved task as YAML (what a run folder stores beside its results)."""
-        data = self.model_dump(mode="json", by_alias=True, exclude_none=True)
+        # keep explicit nulls: a null that overrides a default (admittance.damping_ratio with an explicit
+        # damping) must survive the round trip to worker processes and run folders
+        data = self.model_dump(mode="json", by_alias=True)
         return yaml.safe_dump(data, sort_keys=False, allow_unicode=True)
 
 

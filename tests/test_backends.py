@@ -130,6 +130,10 @@ def test_without_ray_the_ray_backend_exits_2_saying_how_to_install_it(
         runner.invoke(app, ["train", SMOKE, "--seeds", "1,2", "--backend", "ray", "--out", str(tmp_path)]),
         'pip install "stiffrl[ray]"',
     )
+    _one_error_line(
+        runner.invoke(app, ["study", "sampling", SMOKE, *base, "--periods", "1,2", "--episodes", "1"]),
+        'pip install "stiffrl[ray]"',
+    )
     assert not any(tmp_path.iterdir())
 
 

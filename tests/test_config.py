@@ -151,10 +151,20 @@ def test_derivation_cycle_and_unknown_source(tmp_path: Path) -> None:
         load_task(_write(tmp_path, unk))
 
 
-def test_task_round_trips_through_yaml(tmp_path: Path) -> None:
-    t = load_task(TASKS / "gear.yaml")
+@pytest.mark.parametrize("path", ALL_TASKS, ids=lambda p: p.name)
+def test_task_round_trips_through_yaml(tmp_path: Path, path: Path) -> None:
+    t = load_task(path)
     again = load_task(_write(tmp_path, t.to_yaml()))
     assert again == t
+
+
+def test_an_explicit_null_survives_the_round_trip(tmp_path: Path) -> None:
+    """A null that overrides a default (damping_ratio, with an explicit damping) must reach worker
+    processes and run folders as a null, not as the default (which made the task invalid)."""
+    damping = [[60.0 if i == j else 0.0 for j in range(6)] for i in range(6)]
+    t = load_task(_write(tmp_path, MINIMAL + f"admittance: {{damping_ratio: null, damping: {damping}}}\n"))
+    again = load_task(_write(tmp_path, t.to_yaml()))
+    assert again == t and again.admittance.damping_ratio is None
 
 
 def test_design_spec(tmp_path: Path) -> None:

@@ -56,6 +56,20 @@ def test_sweep_on_ray_equals_the_local_backend(tmp_path: Path) -> None:
     assert len({tuple(e.actions.tolist()) for e in b.episodes}) > 1  # random: episodes differ
 
 
+def test_sampling_study_on_ray_equals_the_local_backend() -> None:
+    args = ["study", "sampling", SMOKE, "--policy", "random", "--periods", "1,5", "--episodes", "2",
+            "--seed", "3", "--json"]  # fmt: skip
+    local = runner.invoke(app, [*args, "--workers", "1"])
+    assert local.exit_code == 0, local.output
+    on_ray = runner.invoke(app, [*args, "--backend", "ray", "--workers", "2"])
+    assert on_ray.exit_code == 0, on_ray.output
+
+    def periods(out: str) -> list[Any]:
+        return json.loads(out[out.index("{") :])["periods"]
+
+    assert periods(local.output) == periods(on_ray.output)
+
+
 def test_policy_file_goes_to_ray_workers_as_bytes(tmp_path: Path) -> None:
     from stiffrl.agents.dqn import DQNAgent, save_policy
 
