@@ -189,6 +189,9 @@ class PhysicsConfig(_Model):
     contact_slop_m: NonNegFloat | None = None
     contact_breaking_threshold: PositiveFloat | None = None
     collision_margin_m: NonNegFloat | None = None
+    enable_sat: bool | None = Field(
+        None, description="Bullet's separating-axis convex test (null: the measured default, on)"
+    )
     substeps: int = Field(1, ge=1, le=100)
     contact_stiffness_N_per_m: PositiveFloat | None = Field(
         None, description="finite (soft) contact stiffness of the hole; null: rigid contact"

@@ -25,6 +25,13 @@ geometry:
   fixed_gear_phase_range_deg: 9.0   # assumption: one random phase in ±9° (half a tooth), shared so one yaw meshes both
   friction: 0.3                     # assumption
 
+physics:
+  enable_sat: false                 # assumption: SAT between the tooth hulls cost 5.1-5.3 ms a step with the gear resting on the tooth tops (40 hull pairs), GJK 0.55 ms; the seat/rest checks (tests/sim/test_gear_physics.py) pass without it
+  surface: null                     # the top-face solver mode is the peg cell's; the gear cell runs one setting throughout
+
+grasp:
+  torsion_stiffness_Nm_per_rad: 9.3   # assumption: the prototype's torsion (5 Nm/rad scaled by I_z/I_xy); the peg's 0.45 Nm/rad cannot turn the gear against tooth friction. The gear's axial inertia (2.1e-5 kg·m²) keeps the explicit spring stable at 1 ms
+
 stiffness:
   matrices:
     K5:

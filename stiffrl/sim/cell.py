@@ -38,6 +38,7 @@ def physics_settings(cfg: PhysicsConfig) -> world.PhysicsSettings:
         "contact_slop_m": cfg.contact_slop_m,
         "contact_breaking_threshold": cfg.contact_breaking_threshold,
         "collision_margin_m": cfg.collision_margin_m,
+        "enable_sat": cfg.enable_sat,
     }
     return world.PhysicsSettings(
         units=Units(1000.0 if cfg.length_unit == "mm" else 1.0),
