@@ -383,6 +383,13 @@ class StiffnessSet(_Model):
 
     rotational_default: list[Any] = [50.0, 50.0, 50.0]
     matrices: dict[str, MatrixSpec]
+    time_varying_clock: Literal["selection", "episode"] = Field(
+        "selection",
+        description=(
+            "the t of a time-varying K(t): time since that matrix was selected, or episode time "
+            "(the paper's 200·sin(ωt) does not say)"
+        ),
+    )
     actions: list[str] | None = Field(
         None, description="action index → matrix name; default: every matrix in file order"
     )
@@ -564,6 +571,10 @@ class OracleConfig(_Model):
     align_mm: PositiveFloat = 0.3
     capture_radius_mm: PositiveFloat = 0.4
     inserted_depth_mm: PositiveFloat = 0.05
+    alignment_action: str | None = Field(
+        None, description="gear tasks: the matrix (e.g. K5) chosen once the tip is alignment_depth_mm down"
+    )
+    alignment_depth_mm: PositiveFloat = 0.7
 
 
 class Task(_Model):

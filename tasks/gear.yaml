@@ -23,7 +23,7 @@ geometry:
   fixed_gear_teeth: 20              # assumption
   fixed_gear_offsets_mm: [[-40.0, 0.0], [40.0, 0.0]]  # assumption: centre distance = module x teeth
   fixed_gear_phase_range_deg: 9.0   # assumption: one random phase in ±9° (half a tooth), shared so one yaw meshes both
-  friction: 0.3                     # assumption
+  friction: 0.1                     # assumption: as the peg task (lightly oiled steel; Bullet multiplies the pair's coefficients: the gear carries 1). The prototype's 0.3 on both bodies ran at 0.09
 
 physics:
   enable_sat: false                 # assumption: SAT between the tooth hulls cost 5.1-5.3 ms a step with the gear resting on the tooth tops (40 hull pairs), GJK 0.55 ms; the seat/rest checks (tests/sim/test_gear_physics.py) pass without it
@@ -40,7 +40,19 @@ stiffness:
       time_varying:
         - {row: rz, col: z, amplitude: 200.0, omega_rad_s: 6.283185307179586, phase_rad: 0.0}  # paper: 200·sin(ωt); ω = 2π rad/s is an assumption
       note: "teeth alignment: rocks the gear about z under the insertion force"
+  time_varying_clock: selection     # assumption: the paper's sin(ωt) does not say what t is; here the time since K5 was selected (so the rocking starts from 0 when the agent picks it), "episode" for episode time
   actions: [K1, K2, K3, K4, K5]
+
+trajectory:
+  travel_below_surface_mm: 18.0     # assumption: the reference stops 5 mm below the seat (13 mm below the shaft top): the prototype's 12/12 (stopping at the seat, meshed gears stuck above it while rocking, 11/12)
+
+state:
+  goal_depth_mm: 13.0               # assumption: p_z^g, the seat: 3 mm of shaft above the fixed gears + the 10 mm face
 
 termination:
   max_steps: 250                    # assumption: 5 s; alignment adds ≈1 s to the peg task's search and insertion
+  success_depth_mm: 12.8            # assumption: seated = the gear's bottom face within 0.2 mm of the seat (13 mm below the shaft top); success also needs the teeth meshed (yaw within 1° of a meshing yaw)
+
+oracle:
+  alignment_action: K5              # assumption: the privileged oracle switches to K5 once the bore is on the shaft
+  alignment_depth_mm: 0.7           # assumption: ... 0.7 mm below the shaft top (the prototype's oracle, 9/10)

@@ -37,7 +37,8 @@ class OraclePolicy:
     """K from the true hole position (``task.oracle`` thresholds; DESIGN §3's prototype oracle).
 
     K4 when within the capture radius on both axes or already below the hole top; K2 (slide +x) when
-    aligned in y; K3 (slide −y) when aligned in x; K1 (slide +x and −y) otherwise.
+    aligned in y; K3 (slide −y) when aligned in x; K1 (slide +x and −y) otherwise. With
+    ``oracle.alignment_action`` (gear tasks), that matrix once ``alignment_depth_mm`` below the top.
     """
 
     name = "oracle"
@@ -48,12 +49,17 @@ class OraclePolicy:
         self.capture = o.capture_radius_mm * 1e-3
         self.inserted = o.inserted_depth_mm * 1e-3
         self.k1, self.k2, self.k3, self.k4 = (_index(task, n) for n in ("K1", "K2", "K3", "K4"))
+        # gear tasks: the alignment matrix (K5) once the bore is on the shaft
+        self.k_align = None if o.alignment_action is None else _index(task, o.alignment_action)
+        self.align_depth = o.alignment_depth_mm * 1e-3
 
     def reset(self, rng: np.random.Generator) -> None:
         del rng
 
     def act(self, obs: np.ndarray, info: dict[str, Any]) -> int:
         ex, ey, ez = info["part_tip_rel_hole_m"]
+        if self.k_align is not None and ez < -self.align_depth:
+            return self.k_align
         if ez < -self.inserted or (abs(ex) < self.capture and abs(ey) < self.capture):
             return self.k4
         if abs(ey) < self.align:

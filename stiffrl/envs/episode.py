@@ -35,7 +35,7 @@ from stiffrl.control.kinematics import (
     rotvec_to_matrix,
 )
 from stiffrl.control.trajectory import LinearDescent
-from stiffrl.sim.cell import AssemblyCell
+from stiffrl.sim.cell import make_cell
 from stiffrl.sim.sensor import WristSensor
 
 #: Failure reasons an episode can end with (``None`` while running or on success).
@@ -61,12 +61,15 @@ class EpisodeOptions:
     :param hole_error_m: true hole position minus nominal, x and y (m) — unknown to the agent.
     :param tilt_rad: initial tilt of the part, toward the hole centre (rad).
     :param noise_seed: seed of the sensor noise stream.
+    :param mesh_error_rad: gear tasks: how far the gear must turn about its axis to mesh with the
+        fixed gears (rad) — their unknown angle.
     """
 
     offset_m: tuple[float, float]
     hole_error_m: tuple[float, float] = (0.0, 0.0)
     tilt_rad: float = 0.0
     noise_seed: int = 0
+    mesh_error_rad: float = 0.0
 
 
 @dataclass
@@ -80,6 +83,8 @@ class EpisodeSummary:
     t_contact: float | None = None
     t_search_end: float | None = None
     t_insert_end: float | None = None
+    t_align_end: float | None = None
+    mesh_error_deg: float | None = None
     peak_force_N: float = 0.0
     peak_torque_Nm: float = 0.0
     peak_contact_force_N: float = 0.0
@@ -104,17 +109,26 @@ class EpisodeSummary:
         return self.t_insert_end - self.t_search_end
 
     @property
-    def execution_time_s(self) -> float | None:
-        """Search + insertion (from contact to success), DESIGN §4."""
-        if not self.success or self.t_contact is None or self.t_insert_end is None:
+    def align_time_s(self) -> float | None:
+        """Gear tasks: from the tooth face (end of insertion) to seated and meshed."""
+        if self.t_insert_end is None or self.t_align_end is None:
             return None
-        return self.t_insert_end - self.t_contact
+        return self.t_align_end - self.t_insert_end
+
+    @property
+    def execution_time_s(self) -> float | None:
+        """Search + insertion (+ alignment) (from contact to success), DESIGN §4."""
+        end = self.t_insert_end if self.t_align_end is None else self.t_align_end
+        if not self.success or self.t_contact is None or end is None:
+            return None
+        return end - self.t_contact
 
     def as_dict(self) -> dict[str, object]:
         """Plain dict (JSON-friendly) including the derived phase times."""
         d = {k: v for k, v in self.__dict__.items()}
         d["search_time_s"] = self.search_time_s
         d["insert_time_s"] = self.insert_time_s
+        d["align_time_s"] = self.align_time_s
         d["execution_time_s"] = self.execution_time_s
         return d
 
@@ -167,7 +181,7 @@ class Episode:
         self.task = task
         self.record = record
         self.diagnostics = diagnostics or record
-        self.cell = AssemblyCell(task)
+        self.cell = make_cell(task)
         self.dt = task.dt
         self.ticks_per_action = task.ticks_per_action
         self.actions = task.stiffness.action_set()
@@ -177,10 +191,11 @@ class Episode:
         self.tare_ticks = max(1, min(self.settle_ticks, round(task.sensor.tare_s / self.dt)))
         self.filter_len = max(1, round(term.limit_filter_ms * 1e-3 / self.dt))
         self.nominal_hole = np.asarray(self.cell.nominal_hole_top, dtype=float)
-        peg = self.cell.peg_geometry
-        self._surface_radius = (
-            self.cell.hole_geometry.radius_m - (peg.radius_m - peg.tip_chamfer_m) + SURFACE_MARGIN_M
-        )
+        self._surface_radius = self.cell.surface_radius_m(SURFACE_MARGIN_M)
+        #: gear tasks: the depth that ends the insertion (the tooth face); the alignment follows
+        self.insert_depth_m: float | None = getattr(self.cell, "insert_depth_m", None)
+        self._tv_from_selection = task.stiffness.time_varying_clock == "selection"
+        self._k_t0 = 0.0
         self.trace: Trace | None = None
         self.summary = EpisodeSummary()
         self.done = True
@@ -224,7 +239,9 @@ class Episode:
         except IKError as exc:
             self._finish("unreachable", detail=f"start pose: {exc}")
             return
-        self.cell.reset(q0, hole_top=hole)
+        self.cell.reset(q0, hole_top=hole, mesh_error_rad=options.mesh_error_rad)
+        if self.insert_depth_m is not None:
+            self.summary.mesh_error_deg = math.degrees(options.mesh_error_rad)
 
         ctrl = task.controller
         if ctrl.nominal_inertia == "mass_matrix_diagonal":
@@ -308,6 +325,8 @@ class Episode:
         else:
             assert adm.damping_ratio is not None
             self.adm.set_stiffness_ratio(k, adm.damping_ratio, key=index)
+        if self._tv_from_selection:
+            self._k_t0 = self.t  # a time-varying K's clock starts when it is selected
         if self.k_index >= 0:
             self.summary.switches += 1
             if adm.reanchor_on_switch:
@@ -346,7 +365,7 @@ class Episode:
         x_traj = self.traj.position(t, out=self.x_traj)
         if self.tick % self.adm_ticks == 0:
             self.f_held[:] = self.wrench
-            self.adm.update(self.f_held, t)
+            self.adm.update(self.f_held, t - self._k_t0)
         xa0, xa1, xa2, xa3, xa4, xa5 = self.adm.x.tolist()
         anchor = self.lateral_anchor
         x_cmd = self.x_cmd
@@ -405,6 +424,8 @@ class Episode:
             s.t_contact = t
         if s.t_search_end is None and rz < -term.search_depth_mm * 1e-3:
             s.t_search_end = t
+        if self.insert_depth_m is not None and s.t_insert_end is None and rz < -self.insert_depth_m:
+            s.t_insert_end = t
         if self.trace is not None:
             self._record(t, part_tip - hole, contact)
         # --- termination
@@ -412,10 +433,19 @@ class Episode:
             self._finish("force", detail=f"10 ms-mean |F| {f_mean:.1f} N")
         elif m_mean > term.torque_limit_Nm:
             self._finish("torque", detail=f"10 ms-mean |τ| {m_mean:.2f} Nm")
-        elif rz < -term.success_depth_mm * 1e-3 and lateral_true < term.success_lateral_mm * 1e-3:
-            s.t_insert_end = t
+        elif (
+            rz < -term.success_depth_mm * 1e-3
+            and lateral_true < term.success_lateral_mm * 1e-3
+            and cell.part_in_place()
+        ):
             if s.t_search_end is None:
                 s.t_search_end = t
+            if self.insert_depth_m is None:
+                s.t_insert_end = t
+            else:
+                if s.t_insert_end is None:
+                    s.t_insert_end = t
+                s.t_align_end = t
             self._finish(None)
         else:
             tip, nominal = self.tip, self.nominal_hole
@@ -440,7 +470,7 @@ class Episode:
             if pen > CHECK_PENETRATION_M and pen > self._pen_checked + 0.5 * CHECK_PENETRATION_M:
                 self._pen_checked = pen
                 geo = self.cell.geometric_overlap()
-                if geo > s.max_penetration_geometric_m:
+                if not geo <= s.max_penetration_geometric_m:  # NaN: the cell cannot check it
                     s.max_penetration_geometric_m = geo
         return contact
 

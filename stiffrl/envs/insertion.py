@@ -10,7 +10,7 @@ import gymnasium as gym
 import numpy as np
 from gymnasium import spaces
 
-from stiffrl.config import Task, load_task
+from stiffrl.config import GearGeometry, Task, load_task
 from stiffrl.envs.episode import Episode, EpisodeOptions, EpisodeSummary
 from stiffrl.envs.rewards import step_reward
 
@@ -59,10 +59,15 @@ class InsertionEnv(gym.Env[np.ndarray, np.int64]):
     point), ``max_penetration_geometric_m`` (the poses' overlap where the reported depth peaked; these
     three need ``diagnostics``, on unless training), ``failure_reason``,
     ``success``, and the privileged ground truth ``part_tip_rel_hole_m`` (3,) and ``hole_error_m``
-    (2,) for oracles and analysis — not part of the observation.
+    (2,) for oracles and analysis — not part of the observation. Gear tasks add ``t_align_end``
+    (seated and meshed), ``execution_time_s`` and ``mesh_error_deg`` (the drawn phase, privileged):
+    their phases are search → insertion (the bore over the shaft down to the tooth face,
+    ``t_insert_end``) → alignment (teeth meshed, gear seated).
 
     **Reset options**: ``offset_mm`` (x, y) start relative to the nominal hole, ``hole_error_mm``
-    (x, y), ``tilt_deg``; each overrides the task's distribution for that episode. Randomness comes
+    (x, y), ``tilt_deg``, and for gear tasks ``mesh_error_deg`` (how far the gear must turn to mesh:
+    the fixed gears' unknown angle, drawn uniformly within ``geometry.fixed_gear_phase_range_deg``);
+    each overrides the task's distribution for that episode. Randomness comes
     from ``self.np_random`` only, so the same seed gives the identical trajectory.
 
     Version history: v0 — first release.
@@ -101,7 +106,7 @@ class InsertionEnv(gym.Env[np.ndarray, np.int64]):
     # ------------------------------------------------------------------------------- helpers
     def draw_options(self, options: dict[str, Any]) -> EpisodeOptions:
         """This episode's start offset, hole error and tilt: from ``options`` or the task."""
-        unknown = set(options) - {"offset_mm", "hole_error_mm", "tilt_deg"}
+        unknown = set(options) - {"offset_mm", "hole_error_mm", "tilt_deg", "mesh_error_deg"}
         if unknown:
             raise ValueError(f"unknown reset option(s): {', '.join(sorted(unknown))}")
         init = self.task.initial
@@ -118,11 +123,22 @@ class InsertionEnv(gym.Env[np.ndarray, np.int64]):
         else:
             err = rng.uniform(-init.hole_jitter_mm, init.hole_jitter_mm, 2)
         tilt = float(options.get("tilt_deg", init.tilt_deg))
+        noise_seed = int(rng.integers(2**31))
+        mesh_error = 0.0
+        geo = self.task.geometry
+        if isinstance(geo, GearGeometry):  # drawn last: the peg tasks' streams stay as they were
+            span = geo.fixed_gear_phase_range_deg
+            mesh_error = (
+                float(options["mesh_error_deg"]) if "mesh_error_deg" in options else rng.uniform(-span, span)
+            )
+        elif "mesh_error_deg" in options:
+            raise ValueError("reset option mesh_error_deg is for gear tasks")
         return EpisodeOptions(
             offset_m=(float(off[0]) * 1e-3, float(off[1]) * 1e-3),
             hole_error_m=(float(err[0]) * 1e-3, float(err[1]) * 1e-3),
             tilt_rad=math.radians(tilt),
-            noise_seed=int(rng.integers(2**31)),
+            noise_seed=noise_seed,
+            mesh_error_rad=math.radians(mesh_error),
         )
 
     def _info(self) -> dict[str, Any]:
@@ -144,6 +160,10 @@ class InsertionEnv(gym.Env[np.ndarray, np.int64]):
             "success": s.success,
             "steps": ep.steps if hasattr(ep, "steps") else 0,
         }
+        if ep.insert_depth_m is not None:  # gear tasks: the alignment phase
+            info["t_align_end"] = s.t_align_end
+            info["execution_time_s"] = s.execution_time_s
+            info["mesh_error_deg"] = s.mesh_error_deg
         if (
             ep.cell.grasp is not None
             and hasattr(ep, "true_hole")

@@ -18,7 +18,8 @@ Layout, schema version 1 (documented in the README, "Results files")::
                                attr: t [s], tip_pos [m], part_tip_pos [m], x_traj [m], x_adm [m, rad],
                                wrench [N, Nm], contact_wrench [N, Nm], q [rad], tau [Nm], k_index
 
-Optional /summary columns, present only when some episode has them: align_time_s (gear tasks),
+Optional /summary columns, present only when some episode has them: align_time_s, t_align_end_s and
+mesh_error_deg (the drawn fixed-gear phase, degrees) (gear tasks),
 and in sweep files cell_ix, cell_iy (int32) and episode_index (int64).
 
 A **sweep** file (``kind = "sweep"``, same format and schema version) is a results file without
@@ -84,6 +85,8 @@ SUMMARY_FLOAT_FIELDS = (
 
 OPTIONAL_SUMMARY_FIELDS: dict[str, Any] = {
     "align_time_s": np.float64,
+    "t_align_end_s": np.float64,
+    "mesh_error_deg": np.float64,
     "cell_ix": np.int32,
     "cell_iy": np.int32,
     "episode_index": np.int64,
@@ -355,6 +358,7 @@ def episode_record(
         "t_contact": "t_contact_s",
         "t_search_end": "t_search_end_s",
         "t_insert_end": "t_insert_end_s",
+        "t_align_end": "t_align_end_s",
     }
     for old, new in rename.items():
         if old in s:

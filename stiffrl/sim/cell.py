@@ -58,26 +58,10 @@ class AssemblyCell:
     """
 
     def __init__(self, task: Task) -> None:
-        geo = task.geometry
-        if isinstance(geo, GearGeometry):
-            raise TaskError(f"task {task.name!r}: geometry.kind 'gear': the gear cell is not built yet")
         self.task = task
         self.settings = physics_settings(task.physics)
         self.units = self.settings.units
-        self.peg_geometry = scene.PegGeometry(
-            geo.peg_diameter_mm * 1e-3, geo.peg_length_mm * 1e-3, geo.peg_tip_chamfer_mm * 1e-3
-        )
-        self.peg_mass = geo.peg_mass_kg
-        self.peg_inertia = self.peg_geometry.inertia_diagonal_kg_m2(geo.peg_mass_kg)
-        self.hole_geometry = scene.HoleGeometry(
-            geo.hole_diam_m,
-            geo.hole_depth_mm * 1e-3,
-            geo.hole_wall_mm * 1e-3,
-            geo.hole_sides,
-            geo.hole_edge_chamfer_mm * 1e-3,
-        )
-        self.nominal_hole_top = np.asarray(geo.hole_position_m, dtype=float)
-        self.depth_limit_m = geo.hole_depth_mm * 1e-3
+        self._init_part()
         self.tool = ToolSpec(tcp_xyz=(0.0, 0.0, task.robot.tool_offset_mm * 1e-3))
         self.home_q = np.asarray(HOME_Q, dtype=float)
         self.client = world.connect(self.settings)
@@ -97,70 +81,65 @@ class AssemblyCell:
         self.grasp: CompliantGrasp | None = None
         self.peg = -1
         self.hole = -1
-        # the part's COM in the tool frame at rest (the tip is at the TCP)
-        self.com_from_tip = self.peg_geometry.com_from_tip_m  # an integral: compute once
         com_in_part = np.array([0.0, 0.0, self.com_from_tip])
         self.com_in_tool = np.asarray(self.tool.tcp_xyz) + PART_IN_TOOL @ com_in_part
+
+    def _init_part(self) -> None:
+        """The part's and the fixture's sizes (the peg and the hole)."""
+        geo = self.task.geometry
+        assert not isinstance(geo, GearGeometry)
+        self.peg_geometry = scene.PegGeometry(
+            geo.peg_diameter_mm * 1e-3, geo.peg_length_mm * 1e-3, geo.peg_tip_chamfer_mm * 1e-3
+        )
+        self.peg_mass = geo.peg_mass_kg
+        self.peg_inertia = self.peg_geometry.inertia_diagonal_kg_m2(geo.peg_mass_kg)
+        self.hole_geometry = scene.HoleGeometry(
+            geo.hole_diam_m,
+            geo.hole_depth_mm * 1e-3,
+            geo.hole_wall_mm * 1e-3,
+            geo.hole_sides,
+            geo.hole_edge_chamfer_mm * 1e-3,
+        )
+        self.nominal_hole_top = np.asarray(geo.hole_position_m, dtype=float)
+        self.depth_limit_m = geo.hole_depth_mm * 1e-3
+        # the part's COM in the tool frame at rest (the tip is at the TCP)
+        self.com_from_tip = self.peg_geometry.com_from_tip_m  # an integral: compute once
+
+    def surface_radius_m(self, margin_m: float) -> float:
+        """Beyond this distance of the tip from the hole axis the tip face cannot reach into the bore
+        (plus ``margin_m``): where the episode may use the top-face solver settings."""
+        peg = self.peg_geometry
+        return self.hole_geometry.radius_m - (peg.radius_m - peg.tip_chamfer_m) + margin_m
+
+    def part_in_place(self) -> bool:
+        """Besides depth and lateral position, is the part where success needs it? (The peg: always.)"""
+        return True
 
     def _build_robot(self) -> None:
         self.robot = XArm6(self.client, self.units, self.tool, self.task.robot.base_position_m)
 
     # ------------------------------------------------------------------------------------- reset
-    def reset(self, q0: np.ndarray, hole_top: np.ndarray) -> None:
+    def reset(self, q0: np.ndarray, hole_top: np.ndarray, mesh_error_rad: float = 0.0) -> None:
         """Rebuild the world: arm at ``q0`` (rad), hole top centre at ``hole_top`` (m), part at rest.
 
         The part starts in its grasp, displaced by its static sag m·g/k so the grasp starts near
-        equilibrium.
+        equilibrium. ``mesh_error_rad`` is the gear cell's (the peg has no teeth; it must be 0).
         """
+        if mesh_error_rad:
+            raise ValueError("mesh_error_rad is for a gear task")
         c = self.client
         p.resetSimulation(physicsClientId=c)
         world.apply_settings(c, self.settings)
         self._surface = False
         self.robot.reload()
-        geo = self.task.geometry
-        s = self.settings
         self.hole_top = np.asarray(hole_top, dtype=float)
-        self.hole = scene.build_hole(
-            c,
-            self.units,
-            hole_diameter_m=geo.hole_diam_m,
-            depth_m=geo.hole_depth_mm * 1e-3,
-            wall_m=geo.hole_wall_mm * 1e-3,
-            n_sides=geo.hole_sides,
-            position_m=self.hole_top,
-            friction=geo.friction,
-            edge_chamfer_m=geo.hole_edge_chamfer_mm * 1e-3,
-            collision_margin_m=s.collision_margin_m,
-        )
-        phys = self.task.physics
-        if phys.contact_stiffness_N_per_m is not None:
-            # N/m and N·s/m carry force per length: the same numbers in any length unit
-            p.changeDynamics(
-                self.hole,
-                -1,
-                contactStiffness=phys.contact_stiffness_N_per_m,
-                contactDamping=phys.contact_damping_Ns_per_m,
-                physicsClientId=c,
-            )
+        self._build_fixture()
         self.robot.reset_joints(q0)
         tip, rot, _ = self.chain.forward_jacobian(q0)
         part_rot = rot @ PART_IN_TOOL
         grasp = self.task.grasp
         sag = np.array([0.0, 0.0, -self.peg_mass * 9.81 / grasp.translational_stiffness_N_per_m])
-        self.peg = scene.build_peg(
-            c,
-            self.units,
-            diameter_m=self.peg_geometry.diameter_m,
-            length_m=self.peg_geometry.length_m,
-            tip_chamfer_m=self.peg_geometry.tip_chamfer_m,
-            mass_kg=self.peg_mass,
-            friction=geo.friction,
-            position_m=tip + sag,
-            orientation_xyzw=matrix_to_quat(part_rot).tolist(),
-            collision_margin_m=s.collision_margin_m,
-        )
-        # Bullet multiplies the two bodies' friction coefficients: the hole carries μ, the peg 1.
-        p.changeDynamics(self.peg, -1, lateralFriction=1.0, physicsClientId=c)
+        self._build_part(tip + sag, part_rot)
         self.grasp = CompliantGrasp(
             c,
             self.units,
@@ -185,6 +164,52 @@ class AssemblyCell:
                 f"grasp: the explicit grasp spring is unstable at {self.task.dt * 1e3:g} ms "
                 f"(limit {self.grasp.stability_dt_limit_s * 1e3:.2f} ms): lower its stiffness"
             )
+
+    def _build_fixture(self) -> None:
+        """The fixed part of the scene: the hole block at :attr:`hole_top`."""
+        c, s, geo = self.client, self.settings, self.task.geometry
+        assert not isinstance(geo, GearGeometry)
+        self.hole = scene.build_hole(
+            c,
+            self.units,
+            hole_diameter_m=geo.hole_diam_m,
+            depth_m=geo.hole_depth_mm * 1e-3,
+            wall_m=geo.hole_wall_mm * 1e-3,
+            n_sides=geo.hole_sides,
+            position_m=self.hole_top,
+            friction=geo.friction,
+            edge_chamfer_m=geo.hole_edge_chamfer_mm * 1e-3,
+            collision_margin_m=s.collision_margin_m,
+        )
+        phys = self.task.physics
+        if phys.contact_stiffness_N_per_m is not None:
+            # N/m and N·s/m carry force per length: the same numbers in any length unit
+            p.changeDynamics(
+                self.hole,
+                -1,
+                contactStiffness=phys.contact_stiffness_N_per_m,
+                contactDamping=phys.contact_damping_Ns_per_m,
+                physicsClientId=c,
+            )
+
+    def _build_part(self, tip_m: np.ndarray, part_rot: np.ndarray) -> None:
+        """The held part (the peg), tip at ``tip_m`` (m), part frame ``part_rot``."""
+        c, s, geo = self.client, self.settings, self.task.geometry
+        assert not isinstance(geo, GearGeometry)
+        self.peg = scene.build_peg(
+            c,
+            self.units,
+            diameter_m=self.peg_geometry.diameter_m,
+            length_m=self.peg_geometry.length_m,
+            tip_chamfer_m=self.peg_geometry.tip_chamfer_m,
+            mass_kg=self.peg_mass,
+            friction=geo.friction,
+            position_m=tip_m,
+            orientation_xyzw=matrix_to_quat(part_rot).tolist(),
+            collision_margin_m=s.collision_margin_m,
+        )
+        # Bullet multiplies the two bodies' friction coefficients: the hole carries μ, the peg 1.
+        p.changeDynamics(self.peg, -1, lateralFriction=1.0, physicsClientId=c)
 
     # -------------------------------------------------------------------------------------- I/O
     def read_joints(self) -> tuple[np.ndarray, np.ndarray]:
@@ -271,3 +296,12 @@ class AssemblyCell:
         """Disconnect the simulator (and the robot's private dynamics client)."""
         self.robot.close()
         world.disconnect(self.client)
+
+
+def make_cell(task: Task) -> AssemblyCell:
+    """The cell for a task's geometry: the peg cell, or the gear cell (:mod:`stiffrl.sim.gear_cell`)."""
+    if isinstance(task.geometry, GearGeometry):
+        from stiffrl.sim.gear_cell import GearCell
+
+        return GearCell(task)
+    return AssemblyCell(task)
