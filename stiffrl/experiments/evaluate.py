@@ -24,11 +24,12 @@ from stiffrl.config import Task, task_from_yaml_text
 from stiffrl.experiments import rollout as ro
 from stiffrl.io.results import EpisodeRecord, Sweep
 
-#: Episode phases in time order: (label, summary field). "alignment" only in files that carry it.
+#: Episode phases in time order: (label, summary field). "alignment" only in files that carry it
+#: (gear tasks: the bore goes over the shaft to the tooth face, then the teeth mesh and it seats).
 PHASES: tuple[tuple[str, str], ...] = (
     ("search", "search_time_s"),
-    ("alignment", "align_time_s"),
     ("insertion", "insert_time_s"),
+    ("alignment", "align_time_s"),
 )
 TOTAL_FIELD = "execution_time_s"
 
@@ -248,7 +249,8 @@ def metric_rows(records: Sequence[EpisodeRecord]) -> list[MetricRow]:
         )
 
     times = phase_times(rows)
-    out = [row("execution time (search + insertion)", "s", 3, times["total"])]
+    parts = " + ".join(label for label, _ in PHASES if label in times or label != "alignment")
+    out = [row(f"execution time ({parts})", "s", 3, times["total"])]
     out += [
         row(f"{label} time", "s", 3, times.get(label, []))
         for label, _ in PHASES

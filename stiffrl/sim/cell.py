@@ -42,7 +42,8 @@ def physics_settings(cfg: PhysicsConfig) -> world.PhysicsSettings:
     }
     return world.PhysicsSettings(
         units=Units(1000.0 if cfg.length_unit == "mm" else 1.0),
-        num_sub_steps=cfg.substeps - 1,
+        # pybullet's numSubSteps is the number of sub-steps (0 and 1 both mean one whole step)
+        num_sub_steps=cfg.substeps if cfg.substeps > 1 else 0,
         **{k: v for k, v in given.items() if v is not None},
     )
 

@@ -127,9 +127,19 @@ class GearCell(AssemblyCell):
         return out
 
     def geometric_overlap(self, n_samples: int = 240) -> float:
-        """Not available for tooth contact (no closed-form overlap of tooth hulls): NaN, "not checked"."""
+        """Interpenetration of the gear with the shaft and fixed gears at the current poses (m).
+
+        There is no closed form for tooth hulls (the peg cell's :func:`peg_hole_overlap_m`), so this is
+        a *fresh* narrow-phase query, ``getClosestPoints`` (GJK/EPA per pair of convex pieces at the
+        bodies' present poses). It shares Bullet's geometry but not the contact manifold's persistent
+        points, whose reported depth can be stale (docs/physics.md, "phantom contact point").
+        """
         del n_samples
-        return math.nan
+        deepest = 0.0
+        for body in self.fixed_bodies:
+            for cp in p.getClosestPoints(self.peg, body, 0.0, physicsClientId=self.client):
+                deepest = max(deepest, -cp[8] / self.units.length)
+        return deepest
 
     def gear_yaw(self) -> float:
         """The gear's yaw about the world z (rad)."""

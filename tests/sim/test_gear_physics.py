@@ -152,3 +152,24 @@ def test_mesh_yaw_places_the_fixed_gears_in_mesh():
     d = math.radians(3.0)
     assert G.fixed_gear_yaw(gear, 20, 0.0, d) - G.fixed_gear_yaw(gear, 20, 0.0, 0.0) == pytest.approx(-d)
     assert G.phase_error_rad(0.0, math.radians(17.0), 20) == pytest.approx(math.radians(-1.0))
+
+
+@pytest.mark.parametrize("substeps", [1, 2, 3])
+def test_physics_substeps_are_bullet_sub_steps(substeps):
+    # semi-implicit Euler over n sub-steps of dt/n: a body falls g·dt²·(n + 1)/(2n) in the first step
+    # (pybullet's numSubSteps is the count: 1 and 0 both mean one whole step, so substeps: 2 must pass 2)
+    from stiffrl.config import PhysicsConfig
+
+    settings = physics_settings(PhysicsConfig(substeps=substeps))
+    c = world.connect(settings)
+    try:
+        s = settings.units.length
+        shape = p.createCollisionShape(p.GEOM_SPHERE, radius=0.01 * s, physicsClientId=c)
+        body = p.createMultiBody(1.0, shape, -1, [0.0, 0.0, 1.0 * s], physicsClientId=c)
+        p.changeDynamics(body, -1, linearDamping=0.0, physicsClientId=c)
+        p.stepSimulation(physicsClientId=c)
+        drop = 1.0 - p.getBasePositionAndOrientation(body, physicsClientId=c)[0][2] / s
+        dt = settings.time_step_s
+        assert drop == pytest.approx(9.81 * dt * dt * (substeps + 1) / (2 * substeps), rel=1e-6)
+    finally:
+        world.disconnect(c)
