@@ -144,6 +144,22 @@ class GearGeometry(_Model):
         root = self.module_mm * (self.teeth - 2.5) / 2
         if self.bore_diameter_mm / 2 >= root:
             raise ValueError("the bore is larger than the gear's root circle")
+        centre = self.module_mm * (self.teeth + self.fixed_gear_teeth) / 2
+        for dx, dy in self.fixed_gear_offsets_mm:
+            if abs(math.hypot(dx, dy) - centre) > 1e-3:
+                raise ValueError(
+                    f"fixed_gear_offsets_mm ({dx:g}, {dy:g}) is {math.hypot(dx, dy):.4g} mm from the shaft; "
+                    f"gears mesh at the centre distance module × (teeth + fixed_gear_teeth)/2 = {centre:g} mm"
+                )
+        if not self.fixed_gear_offsets_mm:
+            raise ValueError("fixed_gear_offsets_mm: at least one fixed gear is needed")
+        if self.shaft_tip_chamfer_mm >= self.shaft_diameter_mm / 2:
+            raise ValueError("shaft_tip_chamfer_mm must be smaller than the shaft radius")
+        if self.shaft_height_above_gears_mm <= self.shaft_tip_chamfer_mm:
+            raise ValueError(
+                "shaft_height_above_gears_mm must exceed shaft_tip_chamfer_mm: the bore must be on the "
+                "shaft before the teeth meet"
+            )
         return self
 
     @property
