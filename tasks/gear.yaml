@@ -26,11 +26,12 @@ geometry:
   friction: 0.1                     # assumption: as the peg task (lightly oiled steel; Bullet multiplies the pair's coefficients: the gear carries 1). The prototype's 0.3 on both bodies ran at 0.09
 
 physics:
+  substeps: 3                       # assumption: 3 Bullet sub-steps per 1 ms tick. With 1, tooth contacts missed for a step (the contact breaking threshold 1e-4 mm creates no point before the surfaces meet; a larger one jammed the bore on the shaft chamfer: 0/3 at 0.002 and 0.01 mm) let the gear chatter on the tooth tops into 13-89 µm of overlap; with 3, ≤ 2.7 µm (README "Gear insertion")
   enable_sat: false                 # assumption: SAT between the tooth hulls cost 5.1-5.3 ms a step with the gear resting on the tooth tops (40 hull pairs), GJK 0.55 ms; the seat/rest checks (tests/sim/test_gear_physics.py) pass without it
   surface: null                     # the top-face solver mode is the peg cell's; the gear cell runs one setting throughout
 
-grasp:
-  torsion_stiffness_Nm_per_rad: 9.3   # assumption: the prototype's torsion (5 Nm/rad scaled by I_z/I_xy); the peg's 0.45 Nm/rad cannot turn the gear against tooth friction. The gear's axial inertia (2.1e-5 kg·m²) keeps the explicit spring stable at 1 ms
+grasp:                              # the peg's grasp (peg.yaml). Measured, oracle, 8 episodes each (seed 1): torsion 0.45 Nm/rad 8/8; 9.3 Nm/rad (the prototype's) 7/8, the meshed gear stuck above the seat: the rocking winds the torsion spring against the locked teeth (0.8 Nm, ≈40 N on the flanks) and flank friction outweighs the push
+  torsion_stiffness_Nm_per_rad: 0.45  # assumption (peg.yaml's)
 
 stiffness:
   matrices:
@@ -52,6 +53,10 @@ state:
 termination:
   max_steps: 250                    # assumption: 5 s; alignment adds ≈1 s to the peg task's search and insertion
   success_depth_mm: 12.8            # assumption: seated = the gear's bottom face within 0.2 mm of the seat (13 mm below the shaft top); success also needs the teeth meshed (yaw within 1° of a meshing yaw)
+
+dqn:
+  eval_every_episodes: 50           # assumption: a gear episode costs ≈2× a peg episode; fewer, smaller greedy evaluations
+  eval_episodes: 10
 
 oracle:
   alignment_action: K5              # assumption: the privileged oracle switches to K5 once the bore is on the shaft

@@ -215,6 +215,8 @@ def summarise(records: Sequence[EpisodeRecord]) -> dict[str, Any]:
             reason = r.get("failure_reason") or "unknown"
             failures[reason] = failures.get(reason, 0) + 1
     exec_t = col(ok, "execution_time_s")
+    align = col(ok, "align_time_s")  # gear tasks only
+    extra = {"mean_align_s": _mean(align), "median_align_s": _median(align)} if align else {}
     return {
         "episodes": len(rows),
         "successes": len(ok),
@@ -225,6 +227,7 @@ def summarise(records: Sequence[EpisodeRecord]) -> dict[str, Any]:
         "median_search_s": _median(col(ok, "search_time_s")),
         "mean_insert_s": _mean(col(ok, "insert_time_s")),
         "median_insert_s": _median(col(ok, "insert_time_s")),
+        **extra,
         "mean_contact_s": _mean(col(ok, "t_contact_s")),
         "max_force_N": max(col(rows, "peak_force_N"), default=None),
         "max_torque_Nm": max(col(rows, "peak_torque_Nm"), default=None),
