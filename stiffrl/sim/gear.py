@@ -38,6 +38,7 @@ from pathlib import Path
 import numpy as np
 import pybullet as p
 
+from stiffrl.config import GearGeometry
 from stiffrl.sim.scene import MAX_VELOCITY_M_S, _frustum_obj, _set_margin, _write_unique
 from stiffrl.sim.units import Units
 
@@ -431,10 +432,9 @@ class GearCellGeometry:
         ]
 
 
-def from_task(geo: object) -> GearCellGeometry:
-    """The cell geometry of a :class:`stiffrl.config.GearGeometry` (mm in the file, SI here)."""
+def from_task(g: GearGeometry) -> GearCellGeometry:
+    """The cell geometry of a task's ``geometry`` section (mm in the file, SI here)."""
     mm = 1e-3
-    g = geo  # duck-typed: stiffrl.sim never imports the config schema's types beyond what it needs
     moving = SpurGear(
         g.module_mm * mm, g.teeth, g.face_width_mm * mm, g.backlash_mm * mm, g.tooth_end_chamfer_mm * mm
     )

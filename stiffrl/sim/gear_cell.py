@@ -113,19 +113,6 @@ class GearCell(AssemblyCell):
                 pen = max(pen, d)
         return total, n, pen
 
-    def penetration_by_body(self) -> dict[str, float]:
-        """Deepest reported contact depth (m) against the shaft and against the fixed gears' teeth."""
-        out = {}
-        for name, bodies in (("shaft", self.fixed_bodies[:1]), ("teeth", self.fixed_bodies[1:])):
-            deepest = 0.0
-            for body in bodies:
-                deepest = max(
-                    deepest,
-                    contact_mod.contact_wrench(self.client, self.peg, body, np.zeros(3), self.units)[2],
-                )
-            out[name] = deepest
-        return out
-
     def geometric_overlap(self, n_samples: int = 240) -> float:
         """Interpenetration of the gear with the shaft and fixed gears at the current poses (m).
 
