@@ -269,7 +269,9 @@ class AssemblyCell:
     def contact_wrench(self, about: np.ndarray) -> tuple[np.ndarray, int, float]:
         """True contact wrench of the environment on the part about ``about`` (N, Nm), the number
         of contact points and the deepest reported penetration (m)."""
-        return contact_mod.contact_wrench(self.client, self.peg, self.hole, about, self.units)
+        return contact_mod.contact_wrench(
+            self.client, self.peg, self.hole, about, self.units, self.settings.num_sub_steps
+        )
 
     def geometric_overlap(self, n_samples: int = 240) -> float:
         """Interpenetration of part and hole from their poses alone (m): the ground truth for a

@@ -35,6 +35,7 @@ def contact_wrench(
     body_b: int,
     point_m: Sequence[float],
     units: Units,
+    sub_steps: int = 0,
 ) -> tuple[np.ndarray, int, float]:
     """Total wrench that ``body_b`` exerts on ``body_a`` through contact, about ``point_m``.
 
@@ -49,6 +50,9 @@ def contact_wrench(
         body_b: the environment body (the hole block).
         point_m: reference point of the moment, world frame (m), e.g. the peg tip.
         units: the world's units.
+        sub_steps: the world's Bullet sub-steps per step (``PhysicsSettings.num_sub_steps``). pybullet
+            reports the last sub-step's impulses divided by the whole step, i.e. 1/N of the force
+            with N sub-steps (a box resting with 3 read a third of its weight); this undoes that.
 
     Returns:
         ``(wrench, n_points, max_penetration_m)``: wrench = (f_x, f_y, f_z, τ_x, τ_y, τ_z) in N and N·m,
@@ -84,6 +88,9 @@ def contact_wrench(
         min_distance = min(min_distance, cp[_DISTANCE])
     force_scale = 1.0 / units.force
     torque_scale = 1.0 / units.torque
+    if sub_steps > 1:
+        force_scale *= sub_steps
+        torque_scale *= sub_steps
     wrench = np.array(
         [
             fx * force_scale,

@@ -106,7 +106,9 @@ class GearCell(AssemblyCell):
         """True contact wrench of the shaft and the fixed gears on the gear about ``about``."""
         total, n, pen = np.zeros(6), 0, 0.0
         for body in self.fixed_bodies:
-            w, k, d = contact_mod.contact_wrench(self.client, self.peg, body, about, self.units)
+            w, k, d = contact_mod.contact_wrench(
+                self.client, self.peg, body, about, self.units, self.settings.num_sub_steps
+            )
             if k:
                 total += w
                 n += k

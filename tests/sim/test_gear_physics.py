@@ -173,3 +173,37 @@ def test_physics_substeps_are_bullet_sub_steps(substeps):
         assert drop == pytest.approx(9.81 * dt * dt * (substeps + 1) / (2 * substeps), rel=1e-6)
     finally:
         world.disconnect(c)
+
+
+def test_contact_wrench_reads_the_whole_force_with_sub_steps():
+    # pybullet reports the last sub-step's impulse over the whole step: 1/N of the force
+    from stiffrl.config import PhysicsConfig
+    from stiffrl.sim.contact import contact_wrench
+
+    settings = physics_settings(PhysicsConfig(substeps=3))
+    c = world.connect(settings)
+    try:
+        s = settings.units.length
+        floor = p.createMultiBody(
+            0,
+            p.createCollisionShape(p.GEOM_BOX, halfExtents=[0.1 * s, 0.1 * s, 0.01 * s], physicsClientId=c),
+            -1,
+            [0, 0, -0.01 * s],
+            physicsClientId=c,
+        )
+        box = p.createMultiBody(
+            0.5,
+            p.createCollisionShape(p.GEOM_BOX, halfExtents=[0.01 * s] * 3, physicsClientId=c),
+            -1,
+            [0, 0, 0.01 * s],
+            physicsClientId=c,
+        )
+        for _ in range(300):
+            p.stepSimulation(physicsClientId=c)
+        w, n, _ = contact_wrench(c, box, floor, (0.0, 0.0, 0.0), settings.units, settings.num_sub_steps)
+        assert n > 0
+        assert w[2] == pytest.approx(0.5 * 9.81, rel=1e-3)
+        raw, _, _ = contact_wrench(c, box, floor, (0.0, 0.0, 0.0), settings.units)
+        assert raw[2] == pytest.approx(0.5 * 9.81 / 3, rel=1e-3)
+    finally:
+        world.disconnect(c)
