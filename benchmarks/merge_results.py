@@ -1,8 +1,8 @@
 """Concatenate evaluation results files (same task) into one, and print its summary as JSON.
 
-Episodes keep their own seeds; the merged file's ``merged_seeds`` attribute lists the inputs' run seeds. Used for
-the README's gear numbers, which were run as 5-episode batches (seeds 100-109, 200-209, ...) on a
-contended machine so that every finished batch was on disk.
+Episodes keep their own seeds; the merged file's ``merged_seeds`` attribute lists the inputs' run
+seeds. Used for the README's gear numbers, which were run as 5-episode batches (seeds 100-109,
+200-209, ...) on a contended machine so that every finished batch was on disk.
 
 Usage: python benchmarks/merge_results.py OUT.h5 IN.h5 [IN.h5 ...]
 """
