@@ -94,7 +94,7 @@ def test_driven_pair_transmits_rotation_at_ratio_one():
                     pen = max(pen, -cp[8] / UNITS.length)
         th = np.array(angles)
         # after the backlash is taken up (100 ms), two pitches of rotation (the sampled involute's
-        # ratio ripples within a pitch: over 1.6 pitches it read 0.99929): B turns back as far as A
+        # ratio ripples within a pitch: over 1.5 pitches it read 0.99962): B turns back as far as A
         da, db = th[-1, 0] - th[100, 0], th[-1, 1] - th[100, 1]
         assert da == pytest.approx(2 * gear.pitch_angle_rad, rel=0.01)
         assert -db / da == pytest.approx(1.0, abs=1e-3)
