@@ -144,6 +144,22 @@ class GearGeometry(_Model):
         root = self.module_mm * (self.teeth - 2.5) / 2
         if self.bore_diameter_mm / 2 >= root:
             raise ValueError("the bore is larger than the gear's root circle")
+        centre = self.module_mm * (self.teeth + self.fixed_gear_teeth) / 2
+        for dx, dy in self.fixed_gear_offsets_mm:
+            if abs(math.hypot(dx, dy) - centre) > 1e-3:
+                raise ValueError(
+                    f"fixed_gear_offsets_mm ({dx:g}, {dy:g}) is {math.hypot(dx, dy):.4g} mm from the shaft; "
+                    f"gears mesh at the centre distance module × (teeth + fixed_gear_teeth)/2 = {centre:g} mm"
+                )
+        if not self.fixed_gear_offsets_mm:
+            raise ValueError("fixed_gear_offsets_mm: at least one fixed gear is needed")
+        if self.shaft_tip_chamfer_mm >= self.shaft_diameter_mm / 2:
+            raise ValueError("shaft_tip_chamfer_mm must be smaller than the shaft radius")
+        if self.shaft_height_above_gears_mm <= self.shaft_tip_chamfer_mm:
+            raise ValueError(
+                "shaft_height_above_gears_mm must exceed shaft_tip_chamfer_mm: the bore must be on the "
+                "shaft before the teeth meet"
+            )
         return self
 
     @property
@@ -189,6 +205,9 @@ class PhysicsConfig(_Model):
     contact_slop_m: NonNegFloat | None = None
     contact_breaking_threshold: PositiveFloat | None = None
     collision_margin_m: NonNegFloat | None = None
+    enable_sat: bool | None = Field(
+        None, description="Bullet's separating-axis convex test (null: the measured default, on)"
+    )
     substeps: int = Field(1, ge=1, le=100)
     contact_stiffness_N_per_m: PositiveFloat | None = Field(
         None, description="finite (soft) contact stiffness of the hole; null: rigid contact"
@@ -380,6 +399,13 @@ class StiffnessSet(_Model):
 
     rotational_default: list[Any] = [50.0, 50.0, 50.0]
     matrices: dict[str, MatrixSpec]
+    time_varying_clock: Literal["selection", "episode"] = Field(
+        "selection",
+        description=(
+            "the t of a time-varying K(t): time since that matrix was selected, or episode time "
+            "(the paper's 200·sin(ωt) does not say)"
+        ),
+    )
     actions: list[str] | None = Field(
         None, description="action index → matrix name; default: every matrix in file order"
     )
@@ -572,6 +598,10 @@ class OracleConfig(_Model):
     capture_radius_mm: PositiveFloat = 0.4
     inserted_depth_mm: PositiveFloat = 0.05
     roles: OracleRoles = OracleRoles()
+    alignment_action: str | None = Field(
+        None, description="gear tasks: the matrix (e.g. K5) chosen once the tip is alignment_depth_mm down"
+    )
+    alignment_depth_mm: PositiveFloat = 0.7
 
 
 class PositionActions(_Model):
