@@ -95,7 +95,9 @@ def test_ctrl_c_mid_sweep_leaves_the_finished_cells_and_resume_completes_it(
     def ctrl_c_after_one(self: Any, work: Any, jobs: Any, on_result: Any = None) -> Any:
         def hit(rec: Any) -> None:
             on_result(rec)  # the cell is saved here
-            os.kill(os.getpid(), signal.SIGINT)  # as Ctrl-C in a terminal (the workers ignore it)
+            # as Ctrl-C in a terminal, raised in this (the main) thread: os.kill may deliver it to the
+            # pool's manager thread instead, and under load the sweep then finished first (a CI flake)
+            signal.raise_signal(signal.SIGINT)
 
         return real_map(self, work, jobs, hit)
 
