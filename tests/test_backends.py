@@ -92,18 +92,22 @@ def test_ctrl_c_mid_sweep_leaves_the_finished_cells_and_resume_completes_it(
 
     real_map = be.LocalBackend.map
 
+    hits: list[int] = []
+
     def ctrl_c_after_one(self: Any, work: Any, jobs: Any, on_result: Any = None) -> Any:
         def hit(rec: Any) -> None:
             on_result(rec)  # the cell is saved here
-            # as Ctrl-C in a terminal, raised in this (the main) thread: os.kill may deliver it to the
-            # pool's manager thread instead, and under load the sweep then finished first (a CI flake)
-            signal.raise_signal(signal.SIGINT)
+            hits.append(1)
+            # what Ctrl-C does in the main thread; a real SIGINT sent with os.kill raced with the sweep's
+            # end under load (the signal may land in the pool's manager thread)
+            raise KeyboardInterrupt
 
         return real_map(self, work, jobs, hit)
 
     part = tmp_path / "part.h5"
     monkeypatch.setattr(be.LocalBackend, "map", ctrl_c_after_one)
     res = runner.invoke(app, [*args, "--workers", "2", "--out", str(part)])
+    assert hits == [1], hits
     assert res.exit_code == 130, res.output
     assert "1 of 3 cells saved" in res.output
     saved = read_sweep(part)  # a valid sweep file with the finished cell
