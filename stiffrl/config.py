@@ -731,12 +731,10 @@ class Task(_Model):
         if zeta is None:
             return self
         m = self.admittance.mass_matrix
-        used = dict(self.stiffness.action_set())
         resolved = self.stiffness.resolve()
-        for extra in (self.spiral.stiffness, self.position.stiffness if self.position else None):
-            if extra in resolved:
-                used[extra] = resolved[extra]
-        for name, k in used.items():
+        extras = (self.spiral.stiffness, self.position.stiffness if self.position else None)
+        used = [n for n in (*self.stiffness.action_names, *extras) if n in resolved]
+        for name, k in ((n, resolved[n]) for n in dict.fromkeys(used)):
             k_nom = stf.nominal_stiffness(k)
             smallest = float(np.linalg.eigvalsh(0.5 * (k_nom + k_nom.T)).min())
             if not smallest > 0.0:

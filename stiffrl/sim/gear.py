@@ -39,7 +39,7 @@ import numpy as np
 import pybullet as p
 
 from stiffrl.config import GearGeometry
-from stiffrl.sim.scene import MAX_VELOCITY_M_S, _frustum_obj, _set_margin, _write_unique
+from stiffrl.sim.scene import _frustum_obj, _set_margin, _write_unique, build_free_part
 from stiffrl.sim.units import Units
 
 #: Pressure angle of the involute (rad): the standard 20°.
@@ -252,29 +252,18 @@ def build_moving_gear(
             collisionFramePosition=[0.0, 0.0, -half * scale],
             physicsClientId=client,
         )
-    axis = np.asarray(p.getMatrixFromQuaternion(orientation_xyzw)).reshape(3, 3)[:, 2]
-    com = np.asarray(tip_position_m, dtype=float) + half * axis
-    body = p.createMultiBody(
-        baseMass=mass_kg,
-        baseCollisionShapeIndex=shape,
-        basePosition=(com * scale).tolist(),
-        baseOrientation=list(orientation_xyzw),
-        physicsClientId=client,
+    return build_free_part(
+        client,
+        units,
+        shape,
+        mass_kg,
+        gear.inertia_moving(mass_kg, bore_radius_m),
+        friction,
+        tip_position_m,
+        orientation_xyzw,
+        half,
+        collision_margin_m,
     )
-    inertia = [i * units.inertia for i in gear.inertia_moving(mass_kg, bore_radius_m)]
-    p.changeDynamics(
-        body,
-        -1,
-        lateralFriction=friction,
-        localInertiaDiagonal=inertia,
-        linearDamping=0.0,
-        angularDamping=0.0,
-        activationState=p.ACTIVATION_STATE_DISABLE_SLEEPING,
-        maxJointVelocity=MAX_VELOCITY_M_S * units.length,  # see scene.build_peg
-        physicsClientId=client,
-    )
-    _set_margin(client, body, units, collision_margin_m)
-    return body
 
 
 def build_fixed_gear(

@@ -211,7 +211,44 @@ def build_peg(
                 collisionFramePosition=[0.0, 0.0, cylinder_centre * scale],
                 physicsClientId=client,
             )
-    com_position, com_orientation = _tip_to_com(position_m, orientation_xyzw, s_com)
+    return build_free_part(
+        client,
+        units,
+        shape,
+        mass_kg,
+        geometry.inertia_diagonal_kg_m2(mass_kg),
+        friction,
+        position_m,
+        orientation_xyzw,
+        s_com,
+        collision_margin_m,
+    )
+
+
+def build_free_part(
+    client: int,
+    units: Units,
+    shape: int,
+    mass_kg: float,
+    inertia_kg_m2: Sequence[float],
+    friction: float,
+    position_m: Sequence[float],
+    orientation_xyzw: Sequence[float],
+    com_from_tip_m: float,
+    collision_margin_m: float | None,
+) -> int:
+    """A held part (peg, gear) as a free base body whose pybullet frame is its centre of mass.
+
+    Args:
+        shape: its collision shape, built about the COM.
+        inertia_kg_m2: principal inertia about the COM (SI).
+        position_m, orientation_xyzw: the part frame (tip); the COM is ``com_from_tip_m`` up its axis.
+
+    Returns:
+        The pybullet body id.
+    """
+    scale = units.length
+    com_position, com_orientation = _tip_to_com(position_m, orientation_xyzw, com_from_tip_m)
     body = p.createMultiBody(
         baseMass=mass_kg,
         baseCollisionShapeIndex=shape,
@@ -219,12 +256,11 @@ def build_peg(
         baseOrientation=com_orientation,
         physicsClientId=client,
     )
-    inertia = [i * units.inertia for i in geometry.inertia_diagonal_kg_m2(mass_kg)]
     p.changeDynamics(
         body,
         -1,
         lateralFriction=friction,
-        localInertiaDiagonal=inertia,
+        localInertiaDiagonal=[i * units.inertia for i in inertia_kg_m2],
         linearDamping=0.0,
         angularDamping=0.0,
         activationState=p.ACTIVATION_STATE_DISABLE_SLEEPING,
