@@ -30,6 +30,8 @@ from typing import Literal
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from stiffrl.kernels import KERNELS
+
 
 def _vec6(value: ArrayLike, label: str) -> NDArray[np.float64]:
     arr = np.array(value, dtype=np.float64)
@@ -166,6 +168,7 @@ class JointPDDOB:
         self._g_jn_l = self._g_jn.tolist()
         self._limit = None if p.torque_limit is None else p.torque_limit.tolist()
         self._w = [0.0] * 6  # observer low-pass state, LPF(τ + g J_n q̇)
+        self._w_buf = np.zeros(6)  # the same state for the compiled step (stiffrl.kernels)
         self._tau = np.zeros(6)
         self._tau_dis = np.zeros(6)
         self._qdd_ref = np.zeros(6)
@@ -187,6 +190,7 @@ class JointPDDOB:
         self._q_deriv.reset(q0_arr)
         # τ̂ = w − g J_n q̇ with q̇ = 0 → w = tau0.
         self._w = tau0_arr.tolist() if self.params.dob_enabled else [0.0] * 6
+        self._w_buf[:] = self._w
         self._tau[:] = tau0_arr
         self._tau_dis[:] = self._w
         self._ready = True
@@ -215,6 +219,12 @@ class JointPDDOB:
             if qd_sim is None:
                 raise ValueError("velocity_source='sim' needs qd_sim")
             qd = _floats6(qd_sim)
+        if KERNELS is not None:
+            KERNELS.pd_dob(
+                qc, qm, qd_cmd, qd, self._kp, self._kd, self._jn, self._g_jn_l, self._limit,
+                self._w_buf, self._a_dob, p.dob_enabled, self._tau, self._tau_dis, self._qdd_ref,
+            )  # fmt: skip
+            return self._tau
         kp, kd, jn, gjn, limit, w = self._kp, self._kd, self._jn, self._g_jn_l, self._limit, self._w
         dob, a = p.dob_enabled, self._a_dob
         tau = [0.0] * 6

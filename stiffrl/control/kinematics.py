@@ -26,6 +26,8 @@ from dataclasses import dataclass, field
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from stiffrl.kernels import KERNELS
+
 __all__ = [
     "IKError",
     "SerialChain",
@@ -198,6 +200,13 @@ def rotvec_times_floats(wx: float, wy: float, wz: float, R: Sequence[float]) -> 
 
     The 1 kHz loop's command orientation, without small numpy arrays (≈3 µs instead of 12 µs).
     """
+    if KERNELS is not None:
+        return KERNELS.rotvec_times(wx, wy, wz, R)
+    return _rotvec_times_py(wx, wy, wz, R)
+
+
+def _rotvec_times_py(wx: float, wy: float, wz: float, R: Sequence[float]) -> tuple[float, ...]:
+    """The pure-Python reference of :func:`rotvec_times_floats` (the C kernel's specification)."""
     m00, m01, m02, m10, m11, m12, m20, m21, m22 = _rotvec_flat(wx, wy, wz)
     r00, r01, r02, r10, r11, r12, r20, r21, r22 = R
     return (
@@ -457,6 +466,12 @@ class SerialChain:
         Returns:
             (pos (3,) m, R (3, 3)); the ``out_*`` arrays when given.
         """
+        if KERNELS is not None:
+            a = np.empty(12)
+            KERNELS.kinematics(self._first, self._links, q, a, False)
+            if out_pos is None and out_rot is None:
+                return a[:3], a[3:].reshape(3, 3)
+            return _pose_arrays(a.tolist(), out_pos, out_rot)  # type: ignore[arg-type]
         x = self._kinematics(_floats(q), None)
         if out_pos is None and out_rot is None:
             a = np.array(x)  # one allocation, two views: numpy's per-array cost dominates here
@@ -483,6 +498,18 @@ class SerialChain:
             Without ``out_*`` arrays the three are views of one fresh buffer and J is
             Fortran-ordered.
         """
+        if KERNELS is not None:
+            m = 6 * self.num_joints
+            a = np.empty(m + 12)
+            KERNELS.kinematics(self._first, self._links, q, a, True)
+            if out_pos is None and out_rot is None and out_jac is None:
+                return a[m : m + 3], a[m + 3 :].reshape(3, 3), a[:m].reshape(-1, 6).T
+            pos, rot = _pose_arrays(a[m:].tolist(), out_pos, out_rot)  # type: ignore[arg-type]
+            if out_jac is None:
+                out_jac = a[:m].reshape(-1, 6).T.copy()
+            else:
+                out_jac[...] = a[:m].reshape(-1, 6).T
+            return pos, rot, out_jac
         jac: list[float] = []
         x = self._kinematics(_floats(q), jac)
         if out_pos is None and out_rot is None and out_jac is None:
@@ -498,6 +525,24 @@ class SerialChain:
         else:
             out_jac[...] = np.array(jac).reshape(-1, 6).T
         return pos, rot, out_jac
+
+    def forward_jacobian_into(self, q: ArrayLike, buf: FloatArray) -> None:
+        """:meth:`forward_jacobian` into one caller-owned float64 buffer of 6n + 12: the Jacobian
+        column-major, then the position and the row-major rotation (views: :func:`fk_views`).
+        The 1 kHz loop's form: nothing is allocated."""
+        if KERNELS is not None:
+            KERNELS.kinematics(self._first, self._links, q, buf, True)
+            return
+        jac: list[float] = []
+        jac.extend(self._kinematics(_floats(q), jac))
+        buf[:] = jac
+
+
+def fk_views(buf: FloatArray, n_joints: int) -> tuple[FloatArray, FloatArray, FloatArray]:
+    """(position (3,), rotation (3, 3), Jacobian (6, n)) views of a
+    :meth:`SerialChain.forward_jacobian_into` buffer."""
+    m = 6 * n_joints
+    return buf[m : m + 3], buf[m + 3 :].reshape(3, 3), buf[:m].reshape(-1, 6).T
 
 
 def _floats(q: ArrayLike) -> Sequence[float]:
@@ -556,13 +601,21 @@ def ik_step(
     """
     qs = _floats(q)
     if fk is None:
-        jac: list[float] = []
-        x = chain._kinematics(qs, jac)
-        J = np.array(jac).reshape(-1, 6).T
+        fk = chain.forward_jacobian(q)
+    pos, R, J = fk
+    if KERNELS is not None:
+        e: Sequence[float] = KERNELS.pose_error(pos_des, _flat9(R_des), pos, R)
     else:
-        pos, R, J = fk
         x = (*pos.tolist(), *R.reshape(-1).tolist())
-    e = _pose_error_floats(_floats(pos_des), np.asarray(R_des, dtype=float).reshape(-1).tolist(), x)
+        e = _pose_error_floats(_floats(pos_des), np.asarray(R_des, dtype=float).reshape(-1).tolist(), x)
+    if damping == 0.0 and _lapack_solve1 is not None and isinstance(q, np.ndarray):
+        # the 1 kHz path: q + J⁻¹e as arrays (the same additions as the list form below)
+        try:
+            x = _lapack_solve1(J, np.array(e))
+        except RuntimeWarning:  # singular J while warnings are errors
+            x = None
+        if x is not None and math.isfinite(sum(x.tolist())):
+            return q + x
     if damping == 0.0:
         dq = _solve(J, e)
     else:
@@ -570,6 +623,13 @@ def ik_step(
         A[np.diag_indices_from(A)] += damping * damping
         dq = (J.T @ np.array(_solve(A, e))).tolist()
     return np.array([a + b for a, b in zip(qs, dq, strict=True)])
+
+
+def _flat9(R: ArrayLike) -> Sequence[float] | FloatArray:
+    """A rotation as 9 row-major numbers: a flat tuple/list as given, an array made contiguous."""
+    if isinstance(R, (tuple, list)) and len(R) == 9:
+        return R
+    return np.ascontiguousarray(R, dtype=float).reshape(9)
 
 
 def _pose_error_floats(

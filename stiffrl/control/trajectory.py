@@ -59,6 +59,8 @@ class LinearDescent:
         object.__setattr__(self, "start", start)
         object.__setattr__(self, "direction", direction)
         object.__setattr__(self, "_travel", travel)
+        object.__setattr__(self, "_direction_xyz", tuple(direction.tolist()))
+        object.__setattr__(self, "_start_xyz", tuple(start.tolist()))
 
     @property
     def travel_m(self) -> float:
@@ -88,6 +90,12 @@ class LinearDescent:
         np.multiply(self.direction, s, out=out)
         out += self.start
         return out
+
+    def position_floats(self, t: float) -> tuple[float, float, float]:
+        """:meth:`position` as three floats (the 1 kHz loop; the same arithmetic, no array)."""
+        s = min(self.speed_m_s * t, self._travel)
+        (d0, d1, d2), (s0, s1, s2) = self._direction_xyz, self._start_xyz
+        return d0 * s + s0, d1 * s + s1, d2 * s + s2
 
     def velocity(self, t: float, out: NDArray[np.float64] | None = None) -> NDArray[np.float64]:
         """Velocity at time t [m/s] (zero once stopped)."""

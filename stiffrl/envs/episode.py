@@ -32,6 +32,7 @@ from stiffrl.control.admittance import AdmittanceModel
 from stiffrl.control.dob import JointPDDOB, PDDOBParams
 from stiffrl.control.kinematics import (
     IKError,
+    fk_views,
     ik_solve,
     ik_step,
     rot_x,
@@ -214,6 +215,12 @@ class Episode:
         self.tare_ticks = max(1, min(self.settle_ticks, round(task.sensor.tare_s / self.dt)))
         self.filter_len = max(1, round(term.limit_filter_ms * 1e-3 / self.dt))
         self.nominal_hole = np.asarray(self.cell.nominal_hole_top, dtype=float)
+        self._nominal_xyz = tuple(self.nominal_hole.tolist())
+        # thresholds of the loop, as the expressions they replace evaluate them
+        self._search_z = -term.search_depth_mm * 1e-3
+        self._success_z = -term.success_depth_mm * 1e-3
+        self._success_lateral = term.success_lateral_mm * 1e-3
+        self._lateral_limit = term.lateral_limit_mm * 1e-3
         self._surface_radius = self.cell.surface_radius_m(SURFACE_MARGIN_M)
         #: gear tasks: the depth that ends the insertion (the tooth face); the alignment follows
         self.insert_depth_m: float | None = getattr(self.cell, "insert_depth_m", None)
@@ -254,6 +261,7 @@ class Episode:
         hole = self.nominal_hole.copy()
         hole[:2] += options.hole_error_m
         self.true_hole = hole
+        self._hole_xyz = tuple(hole.tolist())
         # what the observation shows if the episode cannot start
         self.tip, self.rot, self.wrench = self.start.copy(), r0, np.zeros(6)
         self.pz_initial = float(self.start[2] - self.nominal_hole[2])
@@ -316,6 +324,8 @@ class Episode:
         self.r0_flat = tuple(float(v) for v in self.r0.reshape(-1))
         self._zero6 = np.zeros(6)
         self._pen_checked = 0.0
+        self._fk_buf = np.empty(6 * self.cell.chain.num_joints + 12)
+        self._fk_views = fk_views(self._fk_buf, self.cell.chain.num_joints)
         self._settle(q0)
         self.pz_initial = float(self.tip[2] - self.nominal_hole[2])
 
@@ -335,7 +345,9 @@ class Episode:
         self._sense(q)
 
     def _sense(self, q: np.ndarray) -> None:
-        self.tip, self.rot, self.jac = self.cell.chain.forward_jacobian(q)
+        # tip, rot and jac are views of one buffer the episode owns, refilled every tick
+        self.cell.chain.forward_jacobian_into(q, self._fk_buf)
+        self.tip, self.rot, self.jac = self._fk_views
         self.wrench = self.sensor.read(self.cell.grasp_wrench, self.cell.grasp_point, self.tip)
 
     # ------------------------------------------------------------------ the loop
@@ -395,27 +407,26 @@ class Episode:
         return self.summary
 
     def _tick(self) -> None:
+        # Plain floats throughout (the hot path): every expression is the one the arrays computed, so
+        # the results are bit-identical to the array form (tests/test_kernels.py runs whole episodes).
         cell, term = self.cell, self.task.termination
         t = self.t
         # --- reference and admittance (ZOH: update every adm_ticks, hold between)
-        x_traj = self.traj.position(t, out=self.x_traj)
+        xt0, xt1, xt2 = self.traj.position_floats(t)
         if self.tick % self.adm_ticks == 0:
             self.f_held[:] = self.wrench
             self.adm.update(self.f_held, t - self._k_t0)
         xa0, xa1, xa2, xa3, xa4, xa5 = self.adm.x.tolist()
         # reference = trajectory + offset; the offset moves at the action's velocity from this tick on
         off, vel, dt = self.ref_offset, self.ref_velocity, self.dt
+        r0, r1, r2 = xt0 + off[0], xt1 + off[1], xt2 + off[2]
         x_ref = self.x_ref
-        x_ref[0] = x_traj[0] + off[0]
-        x_ref[1] = x_traj[1] + off[1]
-        x_ref[2] = x_traj[2] + off[2]
+        x_ref[0], x_ref[1], x_ref[2] = r0, r1, r2
         off[0] += vel[0] * dt
         off[1] += vel[1] * dt
         off[2] += vel[2] * dt
         x_cmd = self.x_cmd
-        x_cmd[0] = x_ref[0] + xa0
-        x_cmd[1] = x_ref[1] + xa1
-        x_cmd[2] = x_ref[2] + xa2
+        x_cmd[0], x_cmd[1], x_cmd[2] = r0 + xa0, r1 + xa1, r2 + xa2
         r_cmd = rotvec_times_floats(xa3, xa4, xa5, self.r0_flat)
         # --- one Newton step from the measured q with the Jacobian already at hand
         q, qd = self._q, self._qd
@@ -442,12 +453,16 @@ class Episode:
         # 10 ms running mean of the reading (ring buffer of plain floats)
         slot = self.tick % self.filter_len
         old, acc = self.fbuf[slot], self.fbuf_sum
-        for j in range(6):
-            acc[j] += wl[j] - old[j]
+        a0 = acc[0] = acc[0] + (w0 - old[0])
+        a1 = acc[1] = acc[1] + (w1 - old[1])
+        a2 = acc[2] = acc[2] + (w2 - old[2])
+        a3 = acc[3] = acc[3] + (w3 - old[3])
+        a4 = acc[4] = acc[4] + (w4 - old[4])
+        a5 = acc[5] = acc[5] + (w5 - old[5])
         self.fbuf[slot] = wl
         inv_n = 1.0 / self.filter_len
-        f_mean = inv_n * math.sqrt(acc[0] * acc[0] + acc[1] * acc[1] + acc[2] * acc[2])
-        m_mean = inv_n * math.sqrt(acc[3] * acc[3] + acc[4] * acc[4] + acc[5] * acc[5])
+        f_mean = inv_n * math.sqrt(a0 * a0 + a1 * a1 + a2 * a2)
+        m_mean = inv_n * math.sqrt(a3 * a3 + a4 * a4 + a5 * a5)
         f_raw = math.sqrt(w0 * w0 + w1 * w1 + w2 * w2)
         s = self.summary
         if f_mean > s.peak_force_N:
@@ -456,9 +471,9 @@ class Episode:
             s.peak_torque_Nm = m_mean
         if f_raw > s.peak_force_raw_N:
             s.peak_force_raw_N = f_raw
-        part_tip = cell.part_tip()
-        hole = self.true_hole
-        rx, ry, rz = part_tip[0] - hole[0], part_tip[1] - hole[1], part_tip[2] - hole[2]
+        part_tip = cell.part_tip_xyz()
+        hx, hy, hz = self._hole_xyz
+        rx, ry, rz = part_tip[0] - hx, part_tip[1] - hy, part_tip[2] - hz
         lateral_true = math.hypot(rx, ry)
         cell.set_surface_contact(rz > -SURFACE_DEPTH_M and lateral_true > self._surface_radius)
         contact = self._zero6
@@ -466,22 +481,18 @@ class Episode:
             contact = self._contact_diagnostics(part_tip)
         if s.t_contact is None and f_raw > term.contact_threshold_N:
             s.t_contact = t
-        if s.t_search_end is None and rz < -term.search_depth_mm * 1e-3:
+        if s.t_search_end is None and rz < self._search_z:
             s.t_search_end = t
         if self.insert_depth_m is not None and s.t_insert_end is None and rz < -self.insert_depth_m:
             s.t_insert_end = t
         if self.trace is not None:
-            self._record(t, part_tip - hole, contact)
+            self._record(t, np.array((rx, ry, rz)), contact)
         # --- termination
         if f_mean > term.force_limit_N:
             self._finish("force", detail=f"10 ms-mean |F| {f_mean:.1f} N")
         elif m_mean > term.torque_limit_Nm:
             self._finish("torque", detail=f"10 ms-mean |τ| {m_mean:.2f} Nm")
-        elif (
-            rz < -term.success_depth_mm * 1e-3
-            and lateral_true < term.success_lateral_mm * 1e-3
-            and cell.part_in_place()
-        ):
+        elif rz < self._success_z and lateral_true < self._success_lateral and cell.part_in_place():
             if s.t_search_end is None:
                 s.t_search_end = t
             if self.insert_depth_m is None:
@@ -492,8 +503,9 @@ class Episode:
                 s.t_align_end = t
             self._finish(None)
         else:
-            tip, nominal = self.tip, self.nominal_hole
-            if math.hypot(tip[0] - nominal[0], tip[1] - nominal[1]) > term.lateral_limit_mm * 1e-3:
+            tx, ty, _ = self.tip.tolist()
+            nx, ny, _ = self._nominal_xyz
+            if math.hypot(tx - nx, ty - ny) > self._lateral_limit:
                 self._finish("lateral", detail="tip beyond the lateral limit")
             elif rz < -cell.depth_limit_m:
                 self._finish("lateral", detail="part below the hole's depth (outside the hole)")

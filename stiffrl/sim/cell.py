@@ -219,7 +219,7 @@ class AssemblyCell:
         self.robot.apply_torques(tau)
         assert self.grasp is not None
         self.grasp.apply()
-        p.stepSimulation(physicsClientId=self.client)
+        p.stepSimulation(self.client)
 
     def set_surface_contact(self, surface: bool) -> None:
         """Use the top-face solver settings (the task's ``physics.surface``) or the full ones from
@@ -252,15 +252,16 @@ class AssemblyCell:
         return self.grasp.point
 
     def part_tip(self) -> np.ndarray:
-        """True position of the part's tip (m, world), from the part body itself.
+        """True position of the part's tip (m, world), from the part body itself."""
+        return np.array(self.part_tip_xyz())
 
-        The same as ``scene.get_tip_pose(...)[0]`` in plain floats (the part's z axis is the third
-        column of its rotation matrix); this runs every tick.
-        """
-        (px, py, pz), (x, y, z, w) = p.getBasePositionAndOrientation(self.peg, physicsClientId=self.client)
+    def part_tip_xyz(self) -> tuple[float, float, float]:
+        """:meth:`part_tip` as three floats: ``scene.get_tip_pose(...)[0]`` in plain arithmetic (the
+        part's z axis is the third column of its rotation matrix); this runs every tick."""
+        (px, py, pz), (x, y, z, w) = p.getBasePositionAndOrientation(self.peg, self.client)
         inv, c = 1.0 / self.units.length, self.com_from_tip
         ax, ay, az = 2.0 * (x * z + w * y), 2.0 * (y * z - w * x), 1.0 - 2.0 * (x * x + y * y)
-        return np.array([px * inv - c * ax, py * inv - c * ay, pz * inv - c * az])
+        return px * inv - c * ax, py * inv - c * ay, pz * inv - c * az
 
     def contact_wrench(self, about: np.ndarray) -> tuple[np.ndarray, int, float]:
         """True contact wrench of the environment on the part about ``about`` (N, Nm), the number

@@ -15,12 +15,14 @@ sliding block in both creation and query orders.
 
 from __future__ import annotations
 
+import functools
 import math
 from collections.abc import Sequence
 
 import numpy as np
 import pybullet as p
 
+from stiffrl.kernels import KERNELS
 from stiffrl.sim.scene import HoleGeometry, PegGeometry
 from stiffrl.sim.units import Units
 
@@ -59,11 +61,36 @@ def contact_wrench(
         world frame, about ``point_m``; the number of contact points; the deepest reported penetration
         ``max(0, −contactDistance)`` in m (0 without contact).
     """
-    points = p.getContactPoints(bodyA=body_a, bodyB=body_b, physicsClientId=client)
+    points = p.getContactPoints(body_a, body_b, -2, -2, client)  # -2: all links (pybullet's default)
     if not points:
         return np.zeros(6), 0, 0.0
     scale = units.length
-    px, py, pz = point_m[0] * scale, point_m[1] * scale, point_m[2] * scale
+    px, py, pz = float(point_m[0]) * scale, float(point_m[1]) * scale, float(point_m[2]) * scale
+    sum_points = _sum_points_py if KERNELS is None else KERNELS.contact_sum
+    fx, fy, fz, tx, ty, tz, min_distance = sum_points(points, px, py, pz)
+    force_scale = 1.0 / units.force
+    torque_scale = 1.0 / units.torque
+    if sub_steps > 1:
+        force_scale *= sub_steps
+        torque_scale *= sub_steps
+    wrench = np.array(
+        [
+            fx * force_scale,
+            fy * force_scale,
+            fz * force_scale,
+            tx * torque_scale,
+            ty * torque_scale,
+            tz * torque_scale,
+        ]
+    )
+    return wrench, len(points), max(0.0, -min_distance) / scale
+
+
+def _sum_points_py(
+    points: Sequence[tuple], px: float, py: float, pz: float
+) -> tuple[float, float, float, float, float, float, float]:
+    """Sum of getContactPoints' normal and friction forces on A and their moment about (px, py, pz),
+    and the smallest contact distance (simulator units). The C kernel's specification."""
     fx = fy = fz = tx = ty = tz = 0.0
     min_distance = math.inf
     for cp in points:
@@ -86,22 +113,7 @@ def contact_wrench(
         ty += rz * cx - rx * cz
         tz += rx * cy - ry * cx
         min_distance = min(min_distance, cp[_DISTANCE])
-    force_scale = 1.0 / units.force
-    torque_scale = 1.0 / units.torque
-    if sub_steps > 1:
-        force_scale *= sub_steps
-        torque_scale *= sub_steps
-    wrench = np.array(
-        [
-            fx * force_scale,
-            fy * force_scale,
-            fz * force_scale,
-            tx * torque_scale,
-            ty * torque_scale,
-            tz * torque_scale,
-        ]
-    )
-    return wrench, len(points), max(0.0, -min_distance) / scale
+    return fx, fy, fz, tx, ty, tz, min_distance
 
 
 def contact_wrench_numpy(
@@ -156,6 +168,29 @@ def jam_depth_geometric_m(hole_diameter_m: float, peg_diameter_m: float, tilt_ra
     return (hole_diameter_m - peg_diameter_m * math.cos(tilt_rad)) / math.sin(tilt_rad)
 
 
+@functools.lru_cache(maxsize=8)
+def _circle(n_samples: int) -> tuple[np.ndarray, np.ndarray]:
+    """cos φ and sin φ at ``n_samples`` equal steps round the circle (cached, read-only)."""
+    phi = 2.0 * math.pi * np.arange(n_samples) / n_samples
+    out = np.cos(phi), np.sin(phi)
+    for a in out:
+        a.flags.writeable = False
+    return out
+
+
+@functools.lru_cache(maxsize=8)
+def _bore_edge_points(hole: HoleGeometry, n_samples: int) -> np.ndarray:
+    """The bore's top edges (the polygon at z = 0, hole frame), ``n_samples`` points per edge."""
+    corners_angle = (2.0 * np.arange(hole.n_sides) + 1.0) * math.pi / hole.n_sides
+    r_corner = hole.radius_m / math.cos(math.pi / hole.n_sides)
+    corners = np.stack([r_corner * np.cos(corners_angle), r_corner * np.sin(corners_angle)], axis=1)
+    t = np.linspace(0.0, 1.0, n_samples)[:, None]
+    edges = [corners[i - 1] + t * (corners[i] - corners[i - 1]) for i in range(hole.n_sides)]
+    pts = np.concatenate([np.hstack([e, np.zeros((n_samples, 1))]) for e in edges])
+    pts.flags.writeable = False
+    return pts
+
+
 def peg_hole_overlap_m(
     peg: PegGeometry,
     tip_position_m: Sequence[float],
@@ -199,29 +234,34 @@ def peg_hole_overlap_m(
     r_hole = hole.radius_m
 
     # --- peg surface points in the wall material
-    phi = 2.0 * math.pi * np.arange(n_samples) / n_samples
-    radial = np.outer(np.cos(phi), e1) + np.outer(np.sin(phi), e2)  # (n, 3)
+    cos_phi, sin_phi = _circle(n_samples)
+    radial = np.outer(cos_phi, e1) + np.outer(sin_phi, e2)  # (n, 3)
     s_grid = np.concatenate([np.linspace(0.0, c, 8) if c > 0 else [0.0], np.linspace(c, length, 200)])
     rho = np.where(s_grid < c, r - c + s_grid, r)
+    # Only rings that can reach below the top face can overlap the wall: a ring's lowest point is at
+    # least rho·√(1 − a_z²) below its centre. Dropping the others (with a margin far above rounding)
+    # leaves the maximum unchanged and skips most of the ≈50 000 samples of a peg still above the hole.
+    lowest = tip[2] + s_grid * axis[2] - rho * math.sqrt(max(0.0, 1.0 - axis[2] * axis[2]))
+    keep = lowest < 1e-9
+    s_grid, rho = s_grid[keep], rho[keep]
     surface = tip + s_grid[:, None, None] * axis + rho[:, None, None] * radial[None, :, :]  # (s, phi, 3)
     # the tip face (a disc of radius r − c), sampled in rings
     rings = np.linspace(0.0, r - c, 40)
+    rings = rings[tip[2] - rings * math.sqrt(max(0.0, 1.0 - axis[2] * axis[2])) < 1e-9]  # as above
     disc = tip + rings[:, None, None] * radial[None, :, :]
     pts = np.concatenate([surface.reshape(-1, 3), disc.reshape(-1, 3)])
     below = -pts[:, 2]  # depth below the top face
     inside = (below > 0.0) & (below < hole.depth_m)
+    # A point nearer the axis than the bore's inscribed radius is beyond no face (n·p ≤ |p_xy| for the
+    # unit horizontal face normals): its wall depth is negative and cannot raise the clipped maximum.
+    reach = r_hole - 1e-9
+    inside &= pts[:, 0] * pts[:, 0] + pts[:, 1] * pts[:, 1] > reach * reach
     beyond = (pts[inside] @ normals.T).max(axis=1) - r_hole  # beyond the nearest-exceeded face
     wall_depth = np.minimum(below[inside], beyond)
     overlap = float(wall_depth.max()) if wall_depth.size else 0.0
 
     # --- top edges of the bore inside the peg
-    corners_angle = (2.0 * np.arange(hole.n_sides) + 1.0) * math.pi / hole.n_sides
-    r_corner = r_hole / math.cos(math.pi / hole.n_sides)
-    corners = np.stack([r_corner * np.cos(corners_angle), r_corner * np.sin(corners_angle)], axis=1)
-    t = np.linspace(0.0, 1.0, n_samples)[:, None]
-    edges = [corners[i - 1] + t * (corners[i] - corners[i - 1]) for i in range(hole.n_sides)]
-    edge_pts = np.concatenate([np.hstack([e, np.zeros((n_samples, 1))]) for e in edges])
-    rel = edge_pts - tip
+    rel = _bore_edge_points(hole, n_samples) - tip
     s = rel @ axis
     dist_axis = np.linalg.norm(rel - np.outer(s, axis), axis=1)
     in_range = (s > 0.0) & (s < length)

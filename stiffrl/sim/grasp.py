@@ -13,12 +13,14 @@ by the part's small axial inertia: √(k/I)·dt must stay well below 2.
 from __future__ import annotations
 
 import math
+from collections.abc import Sequence
 from dataclasses import dataclass
 
 import numpy as np
 import pybullet as p
 
 from stiffrl.control.kinematics import matrix_to_quat
+from stiffrl.kernels import KERNELS
 from stiffrl.sim.units import Units
 
 
@@ -90,6 +92,11 @@ class CompliantGrasp:
         self._rest_quat = tuple(float(v) for v in matrix_to_quat(self.rest_rot_tool))
         self._kr = tuple(float(v) for v in self.k_r)
         self._cr = tuple(float(v) for v in self.c_r)
+        #: the compiled step's constants (stiffrl.kernels), in the order stiffrl/_kernels.c reads them
+        self._kparams = (
+            1.0 / self._ll, *self._rest_pos, *self._rest_quat, self.k_t, self.c_t, *self._kr, *self._cr,
+            self._fl, self._tl,
+        )  # fmt: skip
 
     def part_state(self) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
         """Part COM position (m), rotation (3×3), linear (m/s) and angular (rad/s) velocity."""
@@ -108,67 +115,94 @@ class CompliantGrasp:
         (quaternions for the orientation error), no small numpy arrays.
         """
         c = self.client
-        ls = p.getLinkState(
-            self.arm, self.tool_link, computeLinkVelocity=1, computeForwardKinematics=1, physicsClientId=c
+        # positional arguments (computeLinkVelocity=1, computeForwardKinematics=1, physicsClientId):
+        # pybullet parses them ≈0.5 µs faster than keywords, and these calls run every tick
+        ls = p.getLinkState(self.arm, self.tool_link, 1, 1, c)
+        pos, qp = p.getBasePositionAndOrientation(self.part, c)
+        lin, ang = p.getBaseVelocity(self.part, c)
+        spring_damper = spring_damper_py if KERNELS is None else KERNELS.grasp
+        fs, ts = spring_damper(
+            ls[0], ls[1], ls[6], ls[7], pos, qp, lin, ang, self._kparams, self.wrench, self.point
         )
-        inv = 1.0 / self._ll
-        # tool: COM (= frame origin for the tool link) position, orientation, velocities
-        tx, ty, tz = ls[0][0] * inv, ls[0][1] * inv, ls[0][2] * inv
-        qt = ls[1]
-        vtx, vty, vtz = ls[6][0] * inv, ls[6][1] * inv, ls[6][2] * inv
-        wtx, wty, wtz = ls[7]
-        rt = _quat_to_rot(qt)
-        # rest point of the part's COM on the tool, and its velocity
-        rx, ry, rz = self._rest_pos
-        ax = tx + rt[0] * rx + rt[1] * ry + rt[2] * rz
-        ay = ty + rt[3] * rx + rt[4] * ry + rt[5] * rz
-        az = tz + rt[6] * rx + rt[7] * ry + rt[8] * rz
-        dx, dy, dz = ax - tx, ay - ty, az - tz
-        vax = vtx + wty * dz - wtz * dy
-        vay = vty + wtz * dx - wtx * dz
-        vaz = vtz + wtx * dy - wty * dx
-        pos, qp = p.getBasePositionAndOrientation(self.part, physicsClientId=c)
-        lin, ang = p.getBaseVelocity(self.part, physicsClientId=c)
-        px, py, pz = pos[0] * inv, pos[1] * inv, pos[2] * inv
-        k, cd = self.k_t, self.c_t
-        fx = -k * (px - ax) - cd * (lin[0] * inv - vax)
-        fy = -k * (py - ay) - cd * (lin[1] * inv - vay)
-        fz = -k * (pz - az) - cd * (lin[2] * inv - vaz)
-        # orientation error of the part against its rest orientation q_ref = q_tool ⊗ q_rest
-        q_ref = _quat_mul(qt, self._rest_quat)
-        ex, ey, ez = _rotvec_of_quat(_quat_mul(qp, _quat_conj(q_ref)))  # world frame
-        rp = _quat_to_rot(qp)
-        # to the part's frame: e_local = R_pᵀ e, ω_rel,local = R_pᵀ (ω_p − ω_t)
-        ox, oy, oz = ang[0] - wtx, ang[1] - wty, ang[2] - wtz
-        el0 = rp[0] * ex + rp[3] * ey + rp[6] * ez
-        el1 = rp[1] * ex + rp[4] * ey + rp[7] * ez
-        el2 = rp[2] * ex + rp[5] * ey + rp[8] * ez
-        wl0 = rp[0] * ox + rp[3] * oy + rp[6] * oz
-        wl1 = rp[1] * ox + rp[4] * oy + rp[7] * oz
-        wl2 = rp[2] * ox + rp[5] * oy + rp[8] * oz
-        (k0, k1, k2), (c0, c1, c2) = self._kr, self._cr
-        m0 = -k0 * el0 - c0 * wl0
-        m1 = -k1 * el1 - c1 * wl1
-        m2 = -k2 * el2 - c2 * wl2
-        mx = rp[0] * m0 + rp[1] * m1 + rp[2] * m2
-        my = rp[3] * m0 + rp[4] * m1 + rp[5] * m2
-        mz = rp[6] * m0 + rp[7] * m1 + rp[8] * m2
-        fl, tl = self._fl, self._tl
-        fs = [fx * fl, fy * fl, fz * fl]
-        ts = [mx * tl, my * tl, mz * tl]
-        p.applyExternalForce(self.part, -1, fs, pos, p.WORLD_FRAME, physicsClientId=c)
-        p.applyExternalTorque(self.part, -1, ts, p.WORLD_FRAME, physicsClientId=c)
-        p.applyExternalForce(
-            self.arm, self.tool_link, [-fs[0], -fs[1], -fs[2]], pos, p.WORLD_FRAME, physicsClientId=c
-        )
-        p.applyExternalTorque(
-            self.arm, self.tool_link, [-ts[0], -ts[1], -ts[2]], p.WORLD_FRAME, physicsClientId=c
-        )
-        w = self.wrench
-        w[0], w[1], w[2], w[3], w[4], w[5] = fx, fy, fz, mx, my, mz
-        pt = self.point
-        pt[0], pt[1], pt[2] = px, py, pz
-        return w
+        self._push(fs, ts, pos)
+        return self.wrench
+
+    def _push(self, fs: tuple[float, ...], ts: tuple[float, ...], pos: tuple[float, ...]) -> None:
+        """Apply force ``fs`` at ``pos`` and torque ``ts`` (simulator units, world) to the part and
+        their opposites to the tool link."""
+        c, world, arm, tool = self.client, p.WORLD_FRAME, self.arm, self.tool_link
+        p.applyExternalForce(self.part, -1, fs, pos, world, c)
+        p.applyExternalTorque(self.part, -1, ts, world, c)
+        p.applyExternalForce(arm, tool, (-fs[0], -fs[1], -fs[2]), pos, world, c)
+        p.applyExternalTorque(arm, tool, (-ts[0], -ts[1], -ts[2]), world, c)
+
+
+def spring_damper_py(
+    tool_pos: Sequence[float],
+    tool_quat: Sequence[float],
+    tool_lin: Sequence[float],
+    tool_ang: Sequence[float],
+    pos: Sequence[float],
+    qp: Sequence[float],
+    lin: Sequence[float],
+    ang: Sequence[float],
+    params: Sequence[float],
+    wrench_out: np.ndarray,
+    point_out: np.ndarray,
+) -> tuple[tuple[float, float, float], tuple[float, float, float]]:
+    """The grasp's spring-damper from pybullet's raw state (simulator units), in plain floats.
+
+    The tool link's COM pose and velocity (``getLinkState`` 0, 1, 6, 7; its COM is its frame origin)
+    and the part's base pose and velocity; ``params`` as :attr:`CompliantGrasp._kparams`. Writes the
+    wrench on the part (SI, torque about its COM) and the COM (m) to the outputs; returns the force and
+    torque in simulator units. The specification of the C kernel ``stiffrl._kernels.grasp``.
+    """
+    inv = params[0]
+    rx, ry, rz = params[1:4]
+    rest_quat = params[4:8]
+    k, cd = params[8], params[9]
+    k0, k1, k2 = params[10:13]
+    c0, c1, c2 = params[13:16]
+    fl, tl = params[16], params[17]
+    # tool: COM (= frame origin for the tool link) position, orientation, velocities
+    tx, ty, tz = tool_pos[0] * inv, tool_pos[1] * inv, tool_pos[2] * inv
+    qt = tool_quat
+    vtx, vty, vtz = tool_lin[0] * inv, tool_lin[1] * inv, tool_lin[2] * inv
+    wtx, wty, wtz = tool_ang
+    rt = _quat_to_rot(qt)
+    # rest point of the part's COM on the tool, and its velocity
+    ax = tx + rt[0] * rx + rt[1] * ry + rt[2] * rz
+    ay = ty + rt[3] * rx + rt[4] * ry + rt[5] * rz
+    az = tz + rt[6] * rx + rt[7] * ry + rt[8] * rz
+    dx, dy, dz = ax - tx, ay - ty, az - tz
+    vax = vtx + wty * dz - wtz * dy
+    vay = vty + wtz * dx - wtx * dz
+    vaz = vtz + wtx * dy - wty * dx
+    px, py, pz = pos[0] * inv, pos[1] * inv, pos[2] * inv
+    fx = -k * (px - ax) - cd * (lin[0] * inv - vax)
+    fy = -k * (py - ay) - cd * (lin[1] * inv - vay)
+    fz = -k * (pz - az) - cd * (lin[2] * inv - vaz)
+    # orientation error of the part against its rest orientation q_ref = q_tool ⊗ q_rest
+    q_ref = _quat_mul(qt, rest_quat)
+    ex, ey, ez = _rotvec_of_quat(_quat_mul(qp, _quat_conj(q_ref)))  # world frame
+    rp = _quat_to_rot(qp)
+    # to the part's frame: e_local = R_pᵀ e, ω_rel,local = R_pᵀ (ω_p − ω_t)
+    ox, oy, oz = ang[0] - wtx, ang[1] - wty, ang[2] - wtz
+    el0 = rp[0] * ex + rp[3] * ey + rp[6] * ez
+    el1 = rp[1] * ex + rp[4] * ey + rp[7] * ez
+    el2 = rp[2] * ex + rp[5] * ey + rp[8] * ez
+    wl0 = rp[0] * ox + rp[3] * oy + rp[6] * oz
+    wl1 = rp[1] * ox + rp[4] * oy + rp[7] * oz
+    wl2 = rp[2] * ox + rp[5] * oy + rp[8] * oz
+    m0 = -k0 * el0 - c0 * wl0
+    m1 = -k1 * el1 - c1 * wl1
+    m2 = -k2 * el2 - c2 * wl2
+    mx = rp[0] * m0 + rp[1] * m1 + rp[2] * m2
+    my = rp[3] * m0 + rp[4] * m1 + rp[5] * m2
+    mz = rp[6] * m0 + rp[7] * m1 + rp[8] * m2
+    wrench_out[:] = (fx, fy, fz, mx, my, mz)
+    point_out[:] = (px, py, pz)
+    return (fx * fl, fy * fl, fz * fl), (mx * tl, my * tl, mz * tl)
 
 
 def _quat_to_rot(q: tuple[float, ...]) -> tuple[float, ...]:

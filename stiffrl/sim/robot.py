@@ -39,6 +39,7 @@ from stiffrl.control.kinematics import (
     rot_x,
     rpy_to_matrix,
 )
+from stiffrl.kernels import KERNELS
 from stiffrl.sim.units import SI, Units
 
 __all__ = ["HOME_Q", "ToolSpec", "XArm6", "chain_from_urdf", "xarm6_urdf"]
@@ -427,7 +428,10 @@ class XArm6:
 
         Angles and angular velocities carry no length, so no conversion is needed.
         """
-        states = pb.getJointStates(self.body_id, self._joint_list, physicsClientId=self.client)
+        states = pb.getJointStates(self.body_id, self._joint_list, self.client)
+        if KERNELS is not None and _is_f64_buffer(out_q) and _is_f64_buffer(out_qd):
+            KERNELS.joint_states(states, out_q, out_qd)
+            return
         out_q[...] = [st[0] for st in states]
         out_qd[...] = [st[1] for st in states]
 
@@ -539,3 +543,7 @@ class XArm6:
         """Disconnect the private dynamics client (if any); the world's client is left alone."""
         if self._finalizer is not None:
             self._finalizer()
+
+
+def _is_f64_buffer(a: object) -> bool:
+    return isinstance(a, np.ndarray) and a.dtype == np.float64 and a.flags.c_contiguous and a.flags.writeable

@@ -68,14 +68,23 @@ class WristSensor:
             tip: where the reading is expressed (m, world).
         """
         w = self.reading
-        f = self.tare_value[:3] - raw_grasp_wrench[:3]
-        t = self.tare_value[3:] - raw_grasp_wrench[3:]
-        dx, dy, dz = grasp_point[0] - tip[0], grasp_point[1] - tip[1], grasp_point[2] - tip[2]
-        w[0], w[1], w[2] = f[0], f[1], f[2]
-        w[3] = t[0] + dy * f[2] - dz * f[1]
-        w[4] = t[1] + dz * f[0] - dx * f[2]
-        w[5] = t[2] + dx * f[1] - dy * f[0]
-        w += self.bias
+        # plain floats (the 1 kHz loop): the same IEEE operations as the array expressions
+        # f = tare[:3] − raw[:3], τ = tare[3:] − raw[3:] + d × f, then + bias
+        a0, a1, a2, a3, a4, a5 = self.tare_value.tolist()
+        r0, r1, r2, r3, r4, r5 = raw_grasp_wrench.tolist()
+        b0, b1, b2, b3, b4, b5 = self.bias.tolist()
+        gx, gy, gz = grasp_point.tolist()
+        px, py, pz = tip.tolist()
+        f0, f1, f2 = a0 - r0, a1 - r1, a2 - r2
+        dx, dy, dz = gx - px, gy - py, gz - pz
+        w[:] = (
+            f0 + b0,
+            f1 + b1,
+            f2 + b2,
+            (a3 - r3) + dy * f2 - dz * f1 + b3,
+            (a4 - r4) + dz * f0 - dx * f2 + b4,
+            (a5 - r5) + dx * f1 - dy * f0 + b5,
+        )
         if self.noisy:
             w += self.sigma * self.rng.standard_normal(6)
         if self.alpha is not None:
