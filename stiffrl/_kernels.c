@@ -483,6 +483,31 @@ static PyObject *k_contact_sum(PyObject *self, PyObject *const *args, Py_ssize_t
     return tuple_of(o, 7);
 }
 
+/* ------------------------------------------------------------------------ wrist sensor */
+/* sensor(tare, raw, bias, grasp_point, tip, out): the tared F/T reading at the tip (6) into out.
+ * Reference: stiffrl.sim.sensor.WristSensor.read (before noise and low-pass). */
+static PyObject *k_sensor(PyObject *self, PyObject *const *args, Py_ssize_t nargs) {
+    CHECK_NARGS("sensor", 6);
+    double a[6], r[6], b[6], g[3], tp[3];
+    if (read_doubles(args[0], a, 6, "tare") < 0 || read_doubles(args[1], r, 6, "raw") < 0 ||
+        read_doubles(args[2], b, 6, "bias") < 0 || read_doubles(args[3], g, 3, "grasp_point") < 0 ||
+        read_doubles(args[4], tp, 3, "tip") < 0)
+        return NULL;
+    Py_buffer ob;
+    if (get_out(args[5], &ob, 6, "out") < 0) return NULL;
+    double *w = (double *)ob.buf;
+    double f0 = a[0] - r[0], f1 = a[1] - r[1], f2 = a[2] - r[2];
+    double dx = g[0] - tp[0], dy = g[1] - tp[1], dz = g[2] - tp[2];
+    w[0] = f0 + b[0];
+    w[1] = f1 + b[1];
+    w[2] = f2 + b[2];
+    w[3] = (a[3] - r[3]) + dy * f2 - dz * f1 + b[3];
+    w[4] = (a[4] - r[4]) + dz * f0 - dx * f2 + b[4];
+    w[5] = (a[5] - r[5]) + dx * f1 - dy * f0 + b[5];
+    PyBuffer_Release(&ob);
+    Py_RETURN_NONE;
+}
+
 /* ------------------------------------------------------------------------ joint states */
 /* joint_states(states, q_out, qd_out): getJointStates' (position, velocity, ...) per joint into two
  * float64 buffers. Reference: stiffrl.sim.robot.XArm6.read_joints. */
@@ -529,6 +554,8 @@ static PyMethodDef methods[] = {
      "grasp(...): the compliant grasp's spring-damper wrench."},
     {"contact_sum", (PyCFunction)(void (*)(void))k_contact_sum, METH_FASTCALL,
      "contact_sum(points, px, py, pz) -> summed contact wrench and the smallest distance."},
+    {"sensor", (PyCFunction)(void (*)(void))k_sensor, METH_FASTCALL,
+     "sensor(tare, raw, bias, grasp_point, tip, out): the tared wrist F/T reading at the tip."},
     {"joint_states", (PyCFunction)(void (*)(void))k_joint_states, METH_FASTCALL,
      "joint_states(states, q_out, qd_out): getJointStates' positions and velocities into buffers."},
     {NULL, NULL, 0, NULL},

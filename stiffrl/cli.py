@@ -409,7 +409,7 @@ def bench_cmd(
     if as_json:
         sys.stdout.write(json.dumps(res, indent=1) + "\n")
         return
-    t = Table(title=f"{res['task']}: one core, {seeds} oracle episodes")
+    t = Table(title=f"{res['task']}: one core, {seeds} oracle episodes, {res['kernels']} kernels")
     t.add_column("phase")
     t.add_column("real-time factor", justify="right")
     t.add_column("physics steps / s", justify="right")

@@ -211,8 +211,16 @@ class JointPDDOB:
         if not self._ready:
             raise RuntimeError("call reset(q0, tau0) before step()")
         p = self.params
-        qc, qm = _floats6(q_cmd), _floats6(q)
+        qc = _floats6(q_cmd)
         qd_cmd = self._cmd_deriv.step(qc)
+        if KERNELS is not None and p.velocity_source == "sim" and qd_sim is not None:
+            # the arrays go in as buffers: no conversion to floats
+            KERNELS.pd_dob(
+                qc, q, qd_cmd, qd_sim, self._kp, self._kd, self._jn, self._g_jn_l, self._limit,
+                self._w_buf, self._a_dob, p.dob_enabled, self._tau, self._tau_dis, self._qdd_ref,
+            )  # fmt: skip
+            return self._tau
+        qm = _floats6(q)
         if p.velocity_source == "pseudo":
             qd = self._q_deriv.step(qm)
         else:

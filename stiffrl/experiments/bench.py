@@ -25,6 +25,7 @@ import pybullet as p
 from stiffrl.agents.baselines import OraclePolicy
 from stiffrl.config import Task
 from stiffrl.envs.insertion import InsertionEnv
+from stiffrl.kernels import implementation
 
 
 class _StepTimer:
@@ -89,6 +90,7 @@ def bench(task: Task, seeds: int = 5, seed: int = 0) -> dict[str, Any]:
     out: dict[str, Any] = {
         "task": task.name,
         "seeds": seeds,
+        "kernels": implementation(),  # "c": the compiled loop arithmetic; "python": the references
         "rtf_episode": statistics.median(episode_rtf),
         "rtf_episode_all": episode_rtf,
         "rtf_episode_training": statistics.median(training_rtf),

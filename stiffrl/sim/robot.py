@@ -429,9 +429,12 @@ class XArm6:
         Angles and angular velocities carry no length, so no conversion is needed.
         """
         states = pb.getJointStates(self.body_id, self._joint_list, self.client)
-        if KERNELS is not None and _is_f64_buffer(out_q) and _is_f64_buffer(out_qd):
-            KERNELS.joint_states(states, out_q, out_qd)
-            return
+        if KERNELS is not None:
+            try:
+                KERNELS.joint_states(states, out_q, out_qd)
+                return
+            except (TypeError, ValueError):  # not two writable float64 buffers of the right size
+                pass
         out_q[...] = [st[0] for st in states]
         out_qd[...] = [st[1] for st in states]
 
@@ -543,7 +546,3 @@ class XArm6:
         """Disconnect the private dynamics client (if any); the world's client is left alone."""
         if self._finalizer is not None:
             self._finalizer()
-
-
-def _is_f64_buffer(a: object) -> bool:
-    return isinstance(a, np.ndarray) and a.dtype == np.float64 and a.flags.c_contiguous and a.flags.writeable

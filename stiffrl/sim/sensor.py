@@ -16,6 +16,8 @@ import math
 
 import numpy as np
 
+from stiffrl.kernels import KERNELS
+
 
 class WristSensor:
     """Tared, optionally noisy and filtered F/T reading at the tip, SI, world frame.
@@ -68,6 +70,23 @@ class WristSensor:
             tip: where the reading is expressed (m, world).
         """
         w = self.reading
+        if KERNELS is not None:
+            KERNELS.sensor(self.tare_value, raw_grasp_wrench, self.bias, grasp_point, tip, w)
+        else:
+            self._read_py(raw_grasp_wrench, grasp_point, tip)
+        if self.noisy:
+            w += self.sigma * self.rng.standard_normal(6)
+        if self.alpha is not None:
+            if self._filtered is None:
+                self._filtered = w.copy()
+            else:
+                self._filtered += self.alpha * (w - self._filtered)
+            w[:] = self._filtered
+        return w
+
+    def _read_py(self, raw_grasp_wrench: np.ndarray, grasp_point: np.ndarray, tip: np.ndarray) -> None:
+        """The noise-free reading into :attr:`reading` (the C kernel ``sensor``'s specification)."""
+        w = self.reading
         # plain floats (the 1 kHz loop): the same IEEE operations as the array expressions
         # f = tare[:3] − raw[:3], τ = tare[3:] − raw[3:] + d × f, then + bias
         a0, a1, a2, a3, a4, a5 = self.tare_value.tolist()
@@ -85,12 +104,3 @@ class WristSensor:
             (a4 - r4) + dz * f0 - dx * f2 + b4,
             (a5 - r5) + dx * f1 - dy * f0 + b5,
         )
-        if self.noisy:
-            w += self.sigma * self.rng.standard_normal(6)
-        if self.alpha is not None:
-            if self._filtered is None:
-                self._filtered = w.copy()
-            else:
-                self._filtered += self.alpha * (w - self._filtered)
-            w[:] = self._filtered
-        return w
