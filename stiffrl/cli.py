@@ -21,7 +21,7 @@ import typer
 from rich.console import Console
 
 from stiffrl import __version__
-from stiffrl.config import TaskError, load_task
+from stiffrl.config import Task, TaskError, load_task
 from stiffrl.experiments.backends import Backend, BackendError, WorkerLost, make_backend
 
 app = typer.Typer(
@@ -346,6 +346,22 @@ OffsetOpt = Annotated[
     typer.Option("--offset-mm", help="Start offset x y from the nominal hole (mm); default: the task's."),
 ]
 TiltOpt = Annotated[float | None, typer.Option("--tilt-deg", help="Initial tilt (deg); default: the task's.")]
+AuditOpt = Annotated[
+    bool,
+    typer.Option(
+        "--penetration-audit",
+        help="Compute the geometric part-hole overlap at every contact tick (the task's "
+        "diagnostics.penetration_check = every_tick): the true worst per episode, ≈1–2 ms a contact tick.",
+    ),
+]
+
+
+def _audited(task: Task, audit: bool) -> Task:
+    """The task with diagnostics.penetration_check = every_tick when ``audit``."""
+    if not audit:
+        return task
+    diag = task.diagnostics.model_copy(update={"penetration_check": "every_tick"})
+    return task.model_copy(update={"diagnostics": diag})
 
 
 def _reset_options(offset_mm: tuple[float, float] | None, tilt_deg: float | None) -> dict[str, Any]:
@@ -374,11 +390,12 @@ def rollout(
     workers: Annotated[int, typer.Option(min=1, help="Parallel processes.")] = 1,
     traces: Annotated[bool, typer.Option(help="Store the 1 kHz traces in --out.")] = True,
     as_json: Annotated[bool, typer.Option("--json", help="Print the summary as JSON.")] = False,
+    penetration_audit: AuditOpt = False,
 ) -> None:
     """Run a policy for some episodes; write traces and summaries to HDF5."""
     from stiffrl.experiments import rollout as ro
 
-    t = load_task(task)
+    t = _audited(load_task(task), penetration_audit)
     _policy_arg(t, policy)
     jobs = ro.make_jobs(seed, episodes, _reset_options(offset_mm, tilt_deg))
     engine = make_backend("local", workers)
@@ -705,6 +722,7 @@ def evaluate(
     workers: WorkersOpt = None,
     traces: Annotated[bool, typer.Option(help="Store the 1 kHz traces in --out.")] = True,
     as_json: Annotated[bool, typer.Option("--json", help="Print the summary as JSON (as rollout).")] = False,
+    penetration_audit: AuditOpt = False,
     backend: BackendChoice = BackendChoice(),
 ) -> None:
     """Evaluate a policy: run episodes in parallel, write results (with traces) and a summary table.
@@ -715,7 +733,7 @@ def evaluate(
 
     policy = _required(policy, "--policy", "oracle, random, spiral, fixed:NAME or RUN_DIR/best.pt")
     out = _required(out, "--out", "the results file to write")
-    t = load_task(task)
+    t = _audited(load_task(task), penetration_audit)
     _policy_arg(t, policy)
     jobs = ro.make_jobs(seed, episodes, _reset_options(offset_mm, tilt_deg))
     with backend.make(workers) as engine:

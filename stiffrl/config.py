@@ -79,6 +79,16 @@ class PegInHoleGeometry(_Model):
     peg_length_mm: PositiveFloat = 40.0
     peg_mass_kg: PositiveFloat = 0.1
     peg_tip_chamfer_mm: NonNegFloat = 0.0
+    peg_collision: Literal["compound", "hull"] = Field(
+        "compound",
+        description=(
+            "a chamfered peg's collision shape: compound = an exact cylinder primitive + a chamfer hull "
+            "(their internal caps meet at the chamfer's end, where the bore's rim can catch; README "
+            "'Penetration'); hull = one convex hull of chamfer and cylinder (peg_hull_vertices per ring, "
+            "radius set so the polygon's area is the circle's)"
+        ),
+    )
+    peg_hull_vertices: int = Field(192, ge=24, le=1024)
     hole_edge_chamfer_mm: NonNegFloat = 0.0
     hole_depth_mm: PositiveFloat = 20.0
     hole_wall_mm: PositiveFloat = 12.0
@@ -658,6 +668,19 @@ class SpiralConfig(_Model):
     drop_mm: PositiveFloat = 0.2
 
 
+class DiagnosticsConfig(_Model):
+    """What the episode measures besides the dynamics (never changes the dynamics)."""
+
+    penetration_check: Literal["records", "every_tick"] = Field(
+        "records",
+        description=(
+            "when the geometric part-hole overlap is computed: records = wherever Bullet's reported "
+            "contact depth sets a new episode maximum above 1 µm (cheap; can miss short events); "
+            "every_tick = every tick with contact (the true worst per episode; ≈1–2 ms a contact tick)"
+        ),
+    )
+
+
 class Task(_Model):
     """A whole task: geometry, scene, control, action set, episode and learning settings."""
 
@@ -680,6 +703,7 @@ class Task(_Model):
     agent: AgentConfig = AgentConfig()
     dqn: DQNConfig = DQNConfig()
     oracle: OracleConfig = OracleConfig()
+    diagnostics: DiagnosticsConfig = DiagnosticsConfig()
     method: Literal["stiffness", "position"] = Field(
         "stiffness",
         description=(

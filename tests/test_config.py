@@ -112,6 +112,9 @@ def test_minimal_task_validates(tmp_path: Path) -> None:
             MINIMAL + "method: position\nposition: {stiffness: K4, step_mm: 0, directions: {a: [1, 0]}}\n",
             "step_mm",
         ),
+        (MINIMAL.replace("10.07}", "10.07, peg_collision: mesh}"), "geometry.peg_collision"),
+        (MINIMAL.replace("10.07}", "10.07, peg_hull_vertices: 8}"), "geometry.peg_hull_vertices"),
+        (MINIMAL + "diagnostics: {penetration_check: always}\n", "diagnostics.penetration_check"),
         (MINIMAL + "spiral: {stiffness: K7}\n", "spiral.stiffness: no matrix named 'K7'"),
         (MINIMAL + "spiral: {center: middle}\n", "spiral.center"),
         (

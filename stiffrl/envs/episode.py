@@ -225,6 +225,7 @@ class Episode:
         #: gear tasks: the depth that ends the insertion (the tooth face); the alignment follows
         self.insert_depth_m: float | None = getattr(self.cell, "insert_depth_m", None)
         self._tv_from_selection = task.stiffness.time_varying_clock == "selection"
+        self._pen_every_tick = task.diagnostics.penetration_check == "every_tick"
         self._k_t0 = 0.0
         self.trace: Trace | None = None
         self.summary = EpisodeSummary()
@@ -523,7 +524,9 @@ class Episode:
                 s.max_penetration_geometric_m = 0.0
             if pen > s.max_penetration_m:
                 s.max_penetration_m = pen
-            if pen > CHECK_PENETRATION_M and pen > self._pen_checked + 0.5 * CHECK_PENETRATION_M:
+            if self._pen_every_tick or (
+                pen > CHECK_PENETRATION_M and pen > self._pen_checked + 0.5 * CHECK_PENETRATION_M
+            ):
                 self._pen_checked = pen
                 geo = self.cell.geometric_overlap()
                 if not geo <= s.max_penetration_geometric_m:  # NaN: the cell cannot check it

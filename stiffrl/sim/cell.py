@@ -204,6 +204,8 @@ class AssemblyCell:
             position_m=tip_m,
             orientation_xyzw=matrix_to_quat(part_rot).tolist(),
             collision_margin_m=s.collision_margin_m,
+            collision=geo.peg_collision,
+            hull_vertices=geo.peg_hull_vertices,
         )
         # Bullet multiplies the two bodies' friction coefficients: the hole carries μ, the peg 1.
         p.changeDynamics(self.peg, -1, lateralFriction=1.0, physicsClientId=c)

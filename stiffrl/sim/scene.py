@@ -120,18 +120,34 @@ class PegGeometry:
 
 def _frustum_obj(bottom_radius: float, top_radius: float, z0: float, z1: float, n: int) -> str:
     """OBJ text of a closed convex frustum about z (any length unit), ``n`` vertices per ring."""
+    return _rings_obj(((z0, bottom_radius), (z1, top_radius)), n)
+
+
+def _rings_obj(rings: Sequence[tuple[float, float]], n: int) -> str:
+    """OBJ text of the closed convex solid of revolution through ``rings`` ((z, radius), ascending z),
+    ``n`` vertices per ring, the end rings closed by caps."""
     angles = 2.0 * math.pi * np.arange(n) / n
     lines = []
-    for z, rho in ((z0, bottom_radius), (z1, top_radius)):
+    for z, rho in rings:
         lines += [f"v {rho * math.cos(a):.12g} {rho * math.sin(a):.12g} {z:.12g}" for a in angles]
-    for i in range(n):  # OBJ indices are 1-based; ring 0: 1..n, ring 1: n+1..2n
-        j = (i + 1) % n
-        lines.append(f"f {i + 1} {j + 1} {n + j + 1}")
-        lines.append(f"f {i + 1} {n + j + 1} {n + i + 1}")
+    for k in range(len(rings) - 1):  # OBJ indices are 1-based; ring k: k n + 1 .. (k + 1) n
+        o = k * n
+        for i in range(n):
+            j = (i + 1) % n
+            lines.append(f"f {o + i + 1} {o + j + 1} {o + n + j + 1}")
+            lines.append(f"f {o + i + 1} {o + n + j + 1} {o + n + i + 1}")
+    top = (len(rings) - 1) * n
     for i in range(1, n - 1):  # caps as triangle fans
         lines.append(f"f 1 {i + 2} {i + 1}")
-        lines.append(f"f {n + 1} {n + i + 1} {n + i + 2}")
+        lines.append(f"f {top + 1} {top + i + 1} {top + i + 2}")
     return "\n".join(lines) + "\n"
+
+
+def hull_circumradius(radius: float, n: int) -> float:
+    """Corner radius of the regular ``n``-gon with the area of a circle of ``radius``: the corners stand
+    out by r(√(2π / (n sin(2π/n))) − 1), the flats sit in by about half as much (+0.45 / −0.22 µm for a
+    5 mm radius and n = 192)."""
+    return radius * math.sqrt(2.0 * math.pi / (n * math.sin(2.0 * math.pi / n)))
 
 
 def _write_unique(directory: Path, stem: str, suffix: str, text: str) -> Path:
@@ -157,6 +173,8 @@ def build_peg(
     position_m: Sequence[float],
     orientation_xyzw: Sequence[float] = (0.0, 0.0, 0.0, 1.0),
     collision_margin_m: float | None = None,
+    collision: str = "compound",
+    hull_vertices: int = 192,
 ) -> int:
     """Create the peg as a free base body (a base, so that its collision margin can be set).
 
@@ -178,17 +196,36 @@ def build_peg(
         position_m: world position of the peg frame origin, the tip centre (m).
         orientation_xyzw: world orientation of the peg frame, quaternion (x, y, z, w).
         collision_margin_m: collision margin (m); ``None`` keeps Bullet's default (0.001 sim units).
+        collision: for a chamfered peg, ``"compound"`` (the cylinder primitive + the chamfer hull
+            above) or ``"hull"``: one convex hull of the chamfer and the cylinder with
+            ``hull_vertices`` per ring, its corner radius :func:`hull_circumradius` (the polygon has the
+            circle's area). The compound's two internal caps meet where the chamfer ends; a bore rim
+            reaching that circle is answered with a cap's axial normal (README "Penetration").
+        hull_vertices: vertices per ring of the ``"hull"`` peg.
 
     Returns:
         The pybullet body id.
     """
+    if collision not in ("compound", "hull"):
+        raise ValueError(f"collision must be 'compound' or 'hull', got {collision!r}")
     geometry = PegGeometry(diameter_m, length_m, tip_chamfer_m)
     scale = units.length
     r, c, s_com = geometry.radius_m, tip_chamfer_m, geometry.com_from_tip_m
     cylinder_length = length_m - c
     cylinder_centre = c + cylinder_length / 2.0 - s_com  # along the axis, relative to the COM
     with tempfile.TemporaryDirectory(prefix="stiffrl_peg_") as tmp:
-        if c > 0.0:
+        if c > 0.0 and collision == "hull":
+            k = hull_circumradius(1.0, hull_vertices) * scale
+            rings = ((-s_com, (r - c) * k), (c - s_com, r * k), (length_m - s_com, r * k))
+            obj = _rings_obj([(z * scale, rho) for z, rho in rings], hull_vertices)
+            mesh = _write_unique(Path(tmp), "peg_hull", ".obj", obj)
+            shape = p.createCollisionShape(
+                p.GEOM_MESH,
+                fileName=str(mesh),
+                flags=p.URDF_INITIALIZE_SAT_FEATURES,
+                physicsClientId=client,
+            )
+        elif c > 0.0:
             obj = _frustum_obj(
                 (r - c) * scale, r * scale, -s_com * scale, (c - s_com) * scale, FRUSTUM_VERTICES_PER_RING
             )

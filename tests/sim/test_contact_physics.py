@@ -29,6 +29,7 @@ from stiffrl.sim.scene import (
     build_peg,
     drive_insert,
     get_tip_pose,
+    hull_circumradius,
     push_insert,
     reset_tip_pose,
 )
@@ -552,3 +553,61 @@ def test_soft_contact_stiffness_is_per_contact_point():
         assert -tip[2] == pytest.approx(depth[loaded].mean(), rel=0.3)
     finally:
         disconnect(client)
+
+
+HULL_PEG = PegGeometry(10.05 * MM, 40 * MM, 0.5 * MM)
+#: the hull peg's corners stand out of the circle by this much (0.45 µm); a vertex faces every
+#: axis-aligned wall of the 16-gon bore
+HULL_CORNER = (hull_circumradius(1.0, 192) - 1.0) * HULL_PEG.radius_m
+
+
+def _deepest_hull_contact(tips: list[tuple[float, float, float]]) -> list[tuple[float, tuple[float, ...]]]:
+    """(depth m, normal on the hole) of the deepest fresh-query point, the one-hull peg (chamfer
+    0.5 mm) at each tip position in the 20 µm bore (16 walls, default millimetre world)."""
+    settings = PhysicsSettings()
+    units = settings.units
+    client = connect(settings)
+    try:
+        hole_id = build_hole(
+            client, units, 10.07 * MM, 20 * MM, 5 * MM, 16, (0, 0, 0), 0.3,
+            collision_margin_m=settings.collision_margin_m,
+        )  # fmt: skip
+        peg = build_peg(
+            client, units, HULL_PEG.diameter_m, HULL_PEG.length_m, HULL_PEG.tip_chamfer_m, 0.1, 1.0,
+            (0, 0, -10 * MM), collision_margin_m=settings.collision_margin_m, collision="hull",
+        )  # fmt: skip
+        out = []
+        for tip in tips:
+            reset_tip_pose(client, peg, HULL_PEG.com_from_tip_m, units, tip)
+            cp = min(p.getClosestPoints(peg, hole_id, 0.0, physicsClientId=client), key=lambda c: c[8])
+            out.append((-cp[8] / units.length, cp[7]))
+        return out
+    finally:
+        disconnect(client)
+
+
+@pytest.mark.parametrize("junction_below_um", [20.0, 50.0])
+@pytest.mark.parametrize("overlap_um", [20.0, 40.0])
+def test_hull_peg_reports_the_rim_overlap_at_the_chamfer_end(junction_below_um, overlap_um):
+    """The one-hull peg (geometry.peg_collision: hull) pressed laterally over the bore's rim just past
+    its chamfer: Bullet's fresh query finds the rim edge inside the peg by the overlap (plus the
+    polygon's corner excess) along the wall's normal. The compound peg (cylinder primitive + chamfer
+    hull) answers the same poses with √2 × the overlap (28.3 µm for 20): README "Penetration"."""
+    x = (10.07 - 10.05) / 2 * MM + overlap_um * UM  # toward face 0 (normal +x)
+    ((depth, normal),) = _deepest_hull_contact([(x, 0.0, -0.5 * MM - junction_below_um * UM)])
+    assert depth == pytest.approx(overlap_um * UM + HULL_CORNER, abs=0.1 * UM)
+    assert normal == pytest.approx((-1.0, 0.0, 0.0), abs=1e-3)  # from the wall toward the peg
+
+
+def test_hull_peg_penetration_in_the_bore_is_the_round_peg_s():
+    """In the bore, pressed 5 µm into a wall, the hull peg's reported depth is the overlap plus its
+    corner excess. (On the axis-aligned walls; the query reads 5.01 µm on the 22.5° walls and 4.19 µm
+    on the 45° ones, for both peg shapes alike relative to their axis-wall reading. Bullet's SAT path
+    reports no separation distances for hull pairs, only overlaps. The compound's cylinder primitive
+    reads 7.08 µm for the same 5 µm: √2 too deep.)"""
+    offset = (10.07 - 10.05) / 2 * MM + 5 * UM
+    angles = [2 * math.pi * face / 16 for face in (0, 4, 8, 12)]
+    tips = [(offset * math.cos(a), offset * math.sin(a), -10 * MM) for a in angles]
+    for a, (depth, normal) in zip(angles, _deepest_hull_contact(tips), strict=True):
+        assert depth == pytest.approx(5 * UM + HULL_CORNER, abs=0.05 * UM)
+        assert normal == pytest.approx((-math.cos(a), -math.sin(a), 0.0), abs=1e-3)
