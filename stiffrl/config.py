@@ -719,7 +719,7 @@ class Task(_Model):
         if self.method == "position":
             if self.position is None:
                 raise ValueError(
-                    "method 'position' needs a position section (stiffness, step_mm, directions)"
+                    "position: method 'position' needs a position section (stiffness, step_mm, directions)"
                 )
             if self.position.stiffness not in self.stiffness.matrices:
                 raise ValueError(f"position.stiffness: no matrix named {self.position.stiffness!r}")
@@ -930,7 +930,8 @@ def _format_error(path: Path, exc: ValidationError) -> str:
         msg = "required key is missing"
     msg = msg.removeprefix("Value error, ")
     more = f" (and {len(errs) - 1} more)" if len(errs) > 1 else ""
-    if not loc and _FIELD_PATH.match(msg):  # a whole-task check that names its own field
+    if not loc and (_FIELD_PATH.match(msg) or msg.split(": ", 1)[0] in Task.model_fields):
+        # a whole-task check that names its own field (a section, or section.key)
         return f"{path}: {msg}{more}"
     return f"{path}: {loc or '<top level>'}: {msg}{more}"
 

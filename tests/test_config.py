@@ -101,7 +101,7 @@ def test_minimal_task_validates(tmp_path: Path) -> None:
         (MINIMAL.replace("K4: {translational", "K4: {full: [[1]], translational"), "exactly one of"),
         (MINIMAL + "  actions: [K9]\n", "not in matrices"),
         (MINIMAL + "admittance: {damping_ratio: null}\n", "exactly one of damping_ratio and damping"),
-        (MINIMAL + "method: position\n", "method 'position' needs a position section"),
+        (MINIMAL + "method: position\n", ": position: method 'position' needs a position section"),
         (MINIMAL + "method: forces\n", "method"),
         (
             MINIMAL + "method: position\nposition: {stiffness: K9, directions: {a: [1, 0]}}\n",
