@@ -335,7 +335,10 @@ def _print_summary(summary: dict[str, Any], title: str) -> None:
     t.add_row("peak |F| (10 ms mean, F/T)", fmt(summary["max_force_N"], " N", digits=2))
     t.add_row("peak |τ| (10 ms mean, F/T)", fmt(summary["max_torque_Nm"], " Nm", digits=3))
     t.add_row("peak raw contact |F|", fmt(summary["max_contact_force_N"], " N", digits=2))
-    t.add_row("max penetration", fmt(summary["max_penetration_um"], " µm", digits=2))
+    t.add_row("worst geometric overlap", fmt(summary["max_penetration_geometric_um"], " µm", digits=2))
+    t.add_row(
+        "deepest Bullet contact depth (stale points)", fmt(summary["max_penetration_um"], " µm", digits=2)
+    )
     if summary["failures"]:
         t.add_row("failures", ", ".join(f"{k} {v}" for k, v in sorted(summary["failures"].items())))
     console.print(t)
