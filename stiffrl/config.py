@@ -542,6 +542,14 @@ class TerminationConfig(_Model):
     limit_filter_ms: PositiveFloat = 10.0
     lateral_limit_mm: PositiveFloat = 8.0
     contact_threshold_N: PositiveFloat = 0.5
+    contact_signal: Literal["raw", "mean"] = Field(
+        "raw",
+        description=(
+            "what contact_threshold_N is compared with: raw = each 1 kHz |F| sample (the paper's "
+            "first-sample rule); mean = the limit_filter_ms running mean, for a noisy sensor, whose raw "
+            "samples cross 0.5 N in free flight"
+        ),
+    )
     search_depth_mm: PositiveFloat = 0.5
 
 

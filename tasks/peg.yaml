@@ -116,6 +116,7 @@ termination:
   limit_filter_ms: 10.0             # assumption: limits judged on a 10 ms mean (1 ms spikes come from rigid contact)
   lateral_limit_mm: 8.0             # assumption
   contact_threshold_N: 0.5          # assumption: contact time = first sample with |F| above this
+  contact_signal: raw               # assumption: each 1 kHz sample (noise-free sensor); "mean" judges the 10 ms mean instead, for a noisy sensor whose raw samples cross 0.5 N in free flight
   search_depth_mm: 0.5              # assumption: search ends when the tip is 0.5 mm below the hole top
 
 agent:

@@ -226,6 +226,7 @@ class Episode:
         self.insert_depth_m: float | None = getattr(self.cell, "insert_depth_m", None)
         self._tv_from_selection = task.stiffness.time_varying_clock == "selection"
         self._pen_every_tick = task.diagnostics.penetration_check == "every_tick"
+        self._contact_on_mean = task.termination.contact_signal == "mean"
         self._k_t0 = 0.0
         self.trace: Trace | None = None
         self.summary = EpisodeSummary()
@@ -480,7 +481,7 @@ class Episode:
         contact = self._zero6
         if self.diagnostics:
             contact = self._contact_diagnostics(part_tip)
-        if s.t_contact is None and f_raw > term.contact_threshold_N:
+        if s.t_contact is None and (f_mean if self._contact_on_mean else f_raw) > term.contact_threshold_N:
             s.t_contact = t
         if s.t_search_end is None and rz < self._search_z:
             s.t_search_end = t

@@ -78,3 +78,28 @@ def test_contact_compliance_option_reaches_the_hole() -> None:
     assert p.getDynamicsInfo(rigid.cell.hole, -1, physicsClientId=rigid.cell.client)[9] == -1.0  # unset
     ep.close()
     rigid.close()
+
+
+@pytest.mark.parametrize("signal", ["raw", "mean"])
+def test_contact_time_with_a_noisy_sensor(signal: str) -> None:
+    """0.3 N of F/T noise: judged sample by sample, 'contact' fires in free flight (|F| of three 0.3 N
+    components crosses 0.5 N within milliseconds); judged on the 10 ms mean
+    (termination.contact_signal: mean) it fires within a few ms of the first true contact."""
+    task = with_overrides(
+        load_task(TASKS / "peg.yaml"), {"sensor.force_noise_N": 0.3, "termination.contact_signal": signal}
+    )
+    ep = Episode(task, record=True)
+    ep.begin(EpisodeOptions(offset_m=(-3e-3, 3e-3), noise_seed=7))
+    k4 = task.stiffness.action_names.index("K4")
+    while not ep.done and ep.t < 0.6:  # K4: touch down at ≈0.3 s and rest on the block
+        ep.run(k4)
+    assert ep.trace is not None
+    tr = ep.trace.arrays()
+    touching = np.flatnonzero(np.any(tr["contact_wrench"], axis=1))
+    true_contact = float(tr["t"][touching[0]])
+    ep.close()
+    assert 0.25 < true_contact < 0.4
+    if signal == "raw":
+        assert ep.summary.t_contact < 0.05  # a noise sample, long before the block
+    else:
+        assert true_contact <= ep.summary.t_contact <= true_contact + 0.015
