@@ -30,6 +30,9 @@ physics:
   enable_sat: false                 # assumption: SAT between the tooth hulls cost 5.1-5.3 ms a step with the gear resting on the tooth tops (40 hull pairs), GJK 0.55 ms; the seat/rest checks (tests/sim/test_gear_physics.py) pass without it
   surface: null                     # the top-face solver mode is the peg cell's; the gear cell runs one setting throughout
 
+admittance:
+  damping_ratio: 3.0                # assumption: the gear task's (peg.yaml: 2.5). The bore drops 2.5 mm off the shaft chamfer onto the tooth face under the preload the search stored in x_adm; the landing's 10 ms-mean force ≈ 2·K_z·x_adm + M·v/10 ms grows with the search time (2.5: 9.98 N landing 2.57 s into the episode). Oracle, 18 episodes (README "Gear insertion"): 2.5 max 10.0 N, 3.0 max 8.7 N (median +0.05 s), 4.0 max 7.6 N (median +0.19 s)
+
 grasp:                              # the peg's grasp (peg.yaml). Measured, oracle, 8 episodes each (seed 1): torsion 0.45 Nm/rad 8/8; 9.3 Nm/rad (the prototype's) 7/8, the meshed gear stuck above the seat: the rocking winds the torsion spring against the locked teeth (0.8 Nm, ≈40 N on the flanks) and flank friction outweighs the push
   torsion_stiffness_Nm_per_rad: 0.45  # assumption (peg.yaml's)
 
@@ -59,5 +62,6 @@ dqn:
   eval_episodes: 10
 
 oracle:
+  capture_radius_mm: 0.3            # assumption: K4 within 0.3 mm of the shaft axis on both axes (peg.yaml: 0.4). At 0.4 the square's corner is 0.57 mm off, beyond the 0.5 mm chamfer: the bore rim rested on the shaft's top face at (-0.39, +0.39) mm in K4, which does not slide, until the timeout (measured, seed 204)
   alignment_action: K5              # assumption: the privileged oracle switches to K5 once the bore is on the shaft
-  alignment_depth_mm: 0.7           # assumption: ... 0.7 mm below the shaft top (the prototype's oracle, 9/10)
+  alignment_depth_mm: 0.1           # assumption: ... 0.1 mm below the shaft top, on the chamfer (the prototype's oracle: 0.7 mm, 9/10). At 0.7 K4 (z 800 N/m) still held the 9-10 mm the search stored in x_adm as the bore wedged at the chamfer's end (0.5 mm): 10.2-11.4 N; K5's z 400 halves that
