@@ -49,6 +49,26 @@ def test_oracle_seats_an_in_phase_gear_through_the_three_phases(gear_task):
         env.close()
 
 
+
+def test_oracle_from_the_capture_corner_seats_under_10_N(gear_task):
+    # evaluate --seed 204's first episode (true shaft -0.40, -0.35 mm off the nominal): with the
+    # capture square at 0.4 mm the bore rim came to rest at (-0.39, +0.39) mm, 0.55 mm off the axis
+    # and beyond the 0.5 mm chamfer, in K4, which does not slide it: a timeout at 14.5 N
+    env = make_env(gear_task)
+    try:
+        policy = make_baseline(gear_task, "oracle")
+        obs, info = env.reset(seed=3014055978)
+        policy.reset(np.random.default_rng(0))
+        done = False
+        while not done:
+            obs, _, done, _, info = env.step(policy.act(obs, info))
+        s = env.episode.summary
+        assert s.success, s.failure_reason
+        # issue #6: 10 ms-mean peak force <= 10 N (the landing on the tooth face sets it here)
+        assert 5.0 < s.peak_force_N <= 10.0
+    finally:
+        env.close()
+
 def test_fixed_gear_phase_is_drawn_per_episode_and_reproducible(gear_task):
     env = make_env(gear_task)
     try:
