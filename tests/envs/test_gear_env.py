@@ -49,7 +49,6 @@ def test_oracle_seats_an_in_phase_gear_through_the_three_phases(gear_task):
         env.close()
 
 
-
 def test_oracle_from_the_capture_corner_seats_under_10_N(gear_task):
     # evaluate --seed 204's first episode (true shaft -0.40, -0.35 mm off the nominal): with the
     # capture square at 0.4 mm the bore rim came to rest at (-0.39, +0.39) mm, 0.55 mm off the axis
@@ -68,6 +67,7 @@ def test_oracle_from_the_capture_corner_seats_under_10_N(gear_task):
         assert 5.0 < s.peak_force_N <= 10.0
     finally:
         env.close()
+
 
 def test_fixed_gear_phase_is_drawn_per_episode_and_reproducible(gear_task):
     env = make_env(gear_task)
