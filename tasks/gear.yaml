@@ -62,6 +62,6 @@ dqn:
   eval_episodes: 10
 
 oracle:
-  capture_radius_mm: 0.3            # assumption: K4 within 0.3 mm of the shaft axis on both axes (peg.yaml: 0.4). At 0.4 the square's corner is 0.57 mm off, beyond the 0.5 mm chamfer: the bore rim rested on the shaft's top face at (-0.39, +0.39) mm in K4, which does not slide, until the timeout (measured, seed 204)
+  capture_radius_mm: 0.3            # assumption: K4 within 0.3 mm of the shaft axis on both axes (peg.yaml: 0.4). At 0.4 the square's corner is 0.57 mm off, beyond the 0.5 mm chamfer: the bore rim rested on the shaft's top face at (-0.39, +0.39) mm in K4, which does not slide, until the timeout (measured: the first episode of `evaluate --seed 204`; README "Gear insertion")
   alignment_action: K5              # assumption: the privileged oracle switches to K5 once the bore is on the shaft
   alignment_depth_mm: 0.1           # assumption: ... 0.1 mm below the shaft top, on the chamfer (the prototype's oracle: 0.7 mm, 9/10). At 0.7 K4 (z 800 N/m) still held the 9-10 mm the search stored in x_adm as the bore wedged at the chamfer's end (0.5 mm): 10.2-11.4 N; K5's z 400 halves that
