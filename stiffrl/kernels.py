@@ -2,7 +2,8 @@
 
 ``stiffrl._kernels`` (C, built at install when a compiler is present) transcribes the loop's
 pure-Python float code — forward kinematics and Jacobian, the IK pose error, the command rotation,
-the joint PD + DOB, the grasp spring-damper and the contact-wrench sum — operation for operation, so
+the joint PD + DOB, the grasp spring-damper, the wrist sensor, the contact-wrench sum and the
+joint-state unpacking — operation for operation, so
 its results are bit-identical to the Python references (``tests/test_kernels.py`` checks each one and
 a whole episode). Set ``STIFFRL_PURE_PYTHON=1`` to run the references; ``stiffrl bench`` reports
 which ran.

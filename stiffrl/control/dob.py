@@ -167,8 +167,7 @@ class JointPDDOB:
         self._kp, self._kd, self._jn = p.kp.tolist(), p.kd.tolist(), p.jn.tolist()
         self._g_jn_l = self._g_jn.tolist()
         self._limit = None if p.torque_limit is None else p.torque_limit.tolist()
-        self._w = [0.0] * 6  # observer low-pass state, LPF(τ + g J_n q̇)
-        self._w_buf = np.zeros(6)  # the same state for the compiled step (stiffrl.kernels)
+        self._w = np.zeros(6)  # observer low-pass state, LPF(τ + g J_n q̇)
         self._tau = np.zeros(6)
         self._tau_dis = np.zeros(6)
         self._qdd_ref = np.zeros(6)
@@ -189,8 +188,7 @@ class JointPDDOB:
         self._cmd_deriv.reset(q0_arr)
         self._q_deriv.reset(q0_arr)
         # τ̂ = w − g J_n q̇ with q̇ = 0 → w = tau0.
-        self._w = tau0_arr.tolist() if self.params.dob_enabled else [0.0] * 6
-        self._w_buf[:] = self._w
+        self._w[:] = tau0_arr if self.params.dob_enabled else 0.0
         self._tau[:] = tau0_arr
         self._tau_dis[:] = self._w
         self._ready = True
@@ -213,27 +211,23 @@ class JointPDDOB:
         p = self.params
         qc = _floats6(q_cmd)
         qd_cmd = self._cmd_deriv.step(qc)
-        if KERNELS is not None and p.velocity_source == "sim" and qd_sim is not None:
-            # the arrays go in as buffers: no conversion to floats
-            KERNELS.pd_dob(
-                qc, q, qd_cmd, qd_sim, self._kp, self._kd, self._jn, self._g_jn_l, self._limit,
-                self._w_buf, self._a_dob, p.dob_enabled, self._tau, self._tau_dis, self._qdd_ref,
-            )  # fmt: skip
-            return self._tau
-        qm = _floats6(q)
         if p.velocity_source == "pseudo":
+            qm = _floats6(q)
             qd = self._q_deriv.step(qm)
+        elif qd_sim is None:
+            raise ValueError("velocity_source='sim' needs qd_sim")
+        elif KERNELS is not None:
+            qm, qd = q, qd_sim  # the compiled step reads arrays as buffers: no conversion
         else:
-            if qd_sim is None:
-                raise ValueError("velocity_source='sim' needs qd_sim")
-            qd = _floats6(qd_sim)
+            qm, qd = _floats6(q), _floats6(qd_sim)
         if KERNELS is not None:
             KERNELS.pd_dob(
                 qc, qm, qd_cmd, qd, self._kp, self._kd, self._jn, self._g_jn_l, self._limit,
-                self._w_buf, self._a_dob, p.dob_enabled, self._tau, self._tau_dis, self._qdd_ref,
+                self._w, self._a_dob, p.dob_enabled, self._tau, self._tau_dis, self._qdd_ref,
             )  # fmt: skip
             return self._tau
-        kp, kd, jn, gjn, limit, w = self._kp, self._kd, self._jn, self._g_jn_l, self._limit, self._w
+        kp, kd, jn, gjn, limit = self._kp, self._kd, self._jn, self._g_jn_l, self._limit
+        w = self._w.tolist()
         dob, a = p.dob_enabled, self._a_dob
         tau = [0.0] * 6
         dis = [0.0] * 6
@@ -252,6 +246,7 @@ class JointPDDOB:
                 # Observer input u = τ (as sent) + g J_n q̇; exact ZOH low-pass update for the next step.
                 w[i] += ((t + gjq) - w[i]) * a
             tau[i] = t
+        self._w[:] = w
         self._tau[:] = tau
         self._tau_dis[:] = dis
         self._qdd_ref[:] = qdd

@@ -469,14 +469,11 @@ class SerialChain:
         if KERNELS is not None:
             a = np.empty(12)
             KERNELS.kinematics(self._first, self._links, q, a, False)
-            if out_pos is None and out_rot is None:
-                return a[:3], a[3:].reshape(3, 3)
-            return _pose_arrays(a.tolist(), out_pos, out_rot)  # type: ignore[arg-type]
-        x = self._kinematics(_floats(q), None)
+        else:
+            a = np.array(self._kinematics(_floats(q), None))
         if out_pos is None and out_rot is None:
-            a = np.array(x)  # one allocation, two views: numpy's per-array cost dominates here
-            return a[:3], a[3:].reshape(3, 3)
-        return _pose_arrays(x, out_pos, out_rot)
+            return a[:3], a[3:].reshape(3, 3)  # one allocation, two views
+        return _pose_arrays(a, out_pos, out_rot)
 
     def forward_jacobian(
         self,
@@ -498,33 +495,21 @@ class SerialChain:
             Without ``out_*`` arrays the three are views of one fresh buffer and J is
             Fortran-ordered.
         """
-        if KERNELS is not None:
-            m = 6 * self.num_joints
-            a = np.empty(m + 12)
-            KERNELS.kinematics(self._first, self._links, q, a, True)
-            if out_pos is None and out_rot is None and out_jac is None:
-                return a[m : m + 3], a[m + 3 :].reshape(3, 3), a[:m].reshape(-1, 6).T
-            pos, rot = _pose_arrays(a[m:].tolist(), out_pos, out_rot)  # type: ignore[arg-type]
-            if out_jac is None:
-                out_jac = a[:m].reshape(-1, 6).T.copy()
-            else:
-                out_jac[...] = a[:m].reshape(-1, 6).T
-            return pos, rot, out_jac
-        jac: list[float] = []
-        x = self._kinematics(_floats(q), jac)
-        if out_pos is None and out_rot is None and out_jac is None:
-            # One allocation, three views. J is the transpose of the column-major buffer, so it is
-            # Fortran-ordered; numpy treats it like any (6, n) array.
-            jac.extend(x)
-            a = np.array(jac)
-            m = 6 * self.num_joints
-            return a[m : m + 3], a[m + 3 :].reshape(3, 3), a[:m].reshape(-1, 6).T
-        pos, rot = _pose_arrays(x, out_pos, out_rot)
-        if out_jac is None:
-            out_jac = np.array(jac).reshape(-1, 6).T
-        else:
-            out_jac[...] = np.array(jac).reshape(-1, 6).T
-        return pos, rot, out_jac
+        # One allocation, three views. J is the transpose of the column-major buffer, so it is
+        # Fortran-ordered; numpy treats it like any (6, n) array.
+        buf = np.empty(6 * self.num_joints + 12)
+        self.forward_jacobian_into(q, buf)
+        pos, rot, jac = fk_views(buf, self.num_joints)
+        if out_pos is not None:
+            out_pos[...] = pos
+            pos = out_pos
+        if out_rot is not None:
+            out_rot[...] = rot
+            rot = out_rot
+        if out_jac is not None:
+            out_jac[...] = jac
+            jac = out_jac
+        return pos, rot, jac
 
     def forward_jacobian_into(self, q: ArrayLike, buf: FloatArray) -> None:
         """:meth:`forward_jacobian` into one caller-owned float64 buffer of 6n + 12: the Jacobian
@@ -551,7 +536,7 @@ def _floats(q: ArrayLike) -> Sequence[float]:
 
 
 def _pose_arrays(
-    x: tuple[float, ...], out_pos: FloatArray | None, out_rot: FloatArray | None
+    x: FloatArray, out_pos: FloatArray | None, out_rot: FloatArray | None
 ) -> tuple[FloatArray, FloatArray]:
     if out_pos is None:
         out_pos = np.array(x[:3])
@@ -599,7 +584,6 @@ def ik_step(
     Raises:
         IKError: the Jacobian is singular and ``damping`` is 0.
     """
-    qs = _floats(q)
     if fk is None:
         fk = chain.forward_jacobian(q)
     pos, R, J = fk
@@ -608,21 +592,13 @@ def ik_step(
     else:
         x = (*pos.tolist(), *R.reshape(-1).tolist())
         e = _pose_error_floats(_floats(pos_des), np.asarray(R_des, dtype=float).reshape(-1).tolist(), x)
-    if damping == 0.0 and _lapack_solve1 is not None and isinstance(q, np.ndarray):
-        # the 1 kHz path: q + J⁻¹e as arrays (the same additions as the list form below)
-        try:
-            x = _lapack_solve1(J, np.array(e))
-        except RuntimeWarning:  # singular J while warnings are errors
-            x = None
-        if x is not None and math.isfinite(sum(x.tolist())):
-            return q + x
     if damping == 0.0:
         dq = _solve(J, e)
     else:
         A = J @ J.T
         A[np.diag_indices_from(A)] += damping * damping
-        dq = (J.T @ np.array(_solve(A, e))).tolist()
-    return np.array([a + b for a, b in zip(qs, dq, strict=True)])
+        dq = J.T @ _solve(A, e)
+    return np.asarray(q, dtype=float) + dq
 
 
 def _flat9(R: ArrayLike) -> Sequence[float] | FloatArray:
@@ -652,18 +628,19 @@ def _pose_error_floats(
     return p[0] - px, p[1] - py, p[2] - pz, wx, wy, wz
 
 
-def _solve(A: FloatArray, b: Sequence[float]) -> list[float]:
-    """A⁻¹ b as a list of floats, raising IKError when A is singular."""
+def _solve(A: FloatArray, b: ArrayLike) -> FloatArray:
+    """A⁻¹ b, raising IKError when A is singular."""
     if _lapack_solve1 is not None:
         try:
-            x = _lapack_solve1(A, np.array(b)).tolist()
+            x = _lapack_solve1(A, np.array(b))
         except RuntimeWarning:  # singular A while warnings are errors
-            x = [math.nan]
-        if math.isfinite(sum(x)):  # a singular A gives nan (and a RuntimeWarning), not an exception
+            x = None
+        # a singular A gives nan (and a RuntimeWarning), not an exception
+        if x is not None and math.isfinite(sum(x.tolist())):
             return x
     # Slow path, and the error message: np.linalg.solve raises LinAlgError on a singular matrix.
     try:
-        return np.linalg.solve(A, np.array(b)).tolist()
+        return np.linalg.solve(A, np.array(b))
     except np.linalg.LinAlgError as err:
         raise IKError("singular Jacobian (the arm is at a kinematic singularity)") from err
 
@@ -718,7 +695,7 @@ def ik_solve(
         if err_p < tol and err_o < tol:
             _check_limits(chain, q)
             return q
-        dq = np.array(_solve(J, e.tolist()))
+        dq = _solve(J, e)
         biggest = float(np.max(np.abs(dq)))
         if biggest > max_joint_step:
             dq *= max_joint_step / biggest

@@ -316,7 +316,6 @@ class Episode:
         )
         self.q_cmd = q0.copy()
         self.x_cmd = self.start.copy()
-        self.x_traj = self.start.copy()
         self.x_ref = self.start.copy()
         self.ref_offset = [0.0, 0.0, 0.0]
         self.ref_velocity = (0.0, 0.0, 0.0)

@@ -241,13 +241,14 @@ def peg_hole_overlap_m(
     # Only rings that can reach below the top face can overlap the wall: a ring's lowest point is at
     # least rho·√(1 − a_z²) below its centre. Dropping the others (with a margin far above rounding)
     # leaves the maximum unchanged and skips most of the ≈50 000 samples of a peg still above the hole.
-    lowest = tip[2] + s_grid * axis[2] - rho * math.sqrt(max(0.0, 1.0 - axis[2] * axis[2]))
+    lean = math.sqrt(max(0.0, 1.0 - axis[2] * axis[2]))  # |radial_z| ≤ this for every φ
+    lowest = tip[2] + s_grid * axis[2] - rho * lean
     keep = lowest < 1e-9
     s_grid, rho = s_grid[keep], rho[keep]
     surface = tip + s_grid[:, None, None] * axis + rho[:, None, None] * radial[None, :, :]  # (s, phi, 3)
     # the tip face (a disc of radius r − c), sampled in rings
     rings = np.linspace(0.0, r - c, 40)
-    rings = rings[tip[2] - rings * math.sqrt(max(0.0, 1.0 - axis[2] * axis[2])) < 1e-9]  # as above
+    rings = rings[tip[2] - rings * lean < 1e-9]  # as above
     disc = tip + rings[:, None, None] * radial[None, :, :]
     pts = np.concatenate([surface.reshape(-1, 3), disc.reshape(-1, 3)])
     below = -pts[:, 2]  # depth below the top face
