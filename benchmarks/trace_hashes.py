@@ -1,0 +1,79 @@
+"""Fingerprints of whole episodes: sha256 of every 1 kHz trace channel and of the summary.
+
+A refactor that claims to keep results bit-identical proves it here: record the fingerprints on
+the commit before (``--write FILE``), then check the commit after against them (``--check FILE``).
+
+    python benchmarks/trace_hashes.py --write /tmp/before.json      # on the old commit
+    python benchmarks/trace_hashes.py --check /tmp/before.json      # on the new one: exit 1 on any change
+
+The episodes: the oracle on ``tasks/peg.yaml`` (0°), on ``tasks/peg-tilt.yaml`` (2°) and on
+``tasks/gear.yaml``, and a random policy on ``tasks/peg.yaml`` (every action, bore and top face).
+"""
+
+from __future__ import annotations
+
+import argparse
+import hashlib
+import json
+import sys
+from pathlib import Path
+
+import numpy as np
+
+from stiffrl.agents.baselines import OraclePolicy, RandomPolicy
+from stiffrl.envs.insertion import InsertionEnv
+
+ROOT = Path(__file__).resolve().parents[1]
+EPISODES = [
+    ("tasks/peg.yaml", "oracle", 11),
+    ("tasks/peg-tilt.yaml", "oracle", 3),
+    ("tasks/gear.yaml", "oracle", 5),
+    ("tasks/peg.yaml", "random", 4),
+]
+
+
+def fingerprint(task: str, policy: str, seed: int) -> dict[str, str]:
+    env = InsertionEnv(str(ROOT / task), record=True)
+    pol = (OraclePolicy if policy == "oracle" else RandomPolicy)(env.task)
+    obs, info = env.reset(seed=seed)
+    pol.reset(np.random.default_rng(seed))
+    done = False
+    while not done:
+        obs, _, term, trunc, info = env.step(pol.act(obs, info))
+        done = term or trunc
+    h = hashlib.sha256()
+    for name, v in sorted(env.episode.trace.arrays().items()):
+        h.update(name.encode())
+        h.update(np.ascontiguousarray(v).tobytes())
+    summary = env.episode.summary.as_dict()
+    env.close()
+    return {
+        "trace": h.hexdigest(),
+        "summary": hashlib.sha256(repr(sorted(summary.items())).encode()).hexdigest(),
+        "success": str(summary.get("success")),
+    }
+
+
+def main() -> int:
+    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    g = ap.add_mutually_exclusive_group()
+    g.add_argument("--write", type=Path, help="write the fingerprints to this JSON file")
+    g.add_argument("--check", type=Path, help="compare with fingerprints written before; exit 1 on a change")
+    args = ap.parse_args()
+    got = {f"{t}:{p}:{s}": fingerprint(t, p, s) for t, p, s in EPISODES}
+    for key, fp in got.items():
+        print(f"{key:32s} trace {fp['trace'][:16]}  summary {fp['summary'][:16]}  success {fp['success']}")
+    if args.write:
+        args.write.write_text(json.dumps(got, indent=1, sort_keys=True) + "\n")
+    if args.check:
+        want = json.loads(args.check.read_text())
+        bad = [k for k in sorted(set(want) | set(got)) if want.get(k) != got.get(k)]
+        for k in bad:
+            print(f"CHANGED: {k}", file=sys.stderr)
+        print("identical" if not bad else f"{len(bad)} episode(s) changed")
+        return 1 if bad else 0
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
