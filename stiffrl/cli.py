@@ -394,16 +394,36 @@ def rollout(
     traces: Annotated[bool, typer.Option(help="Store the 1 kHz traces in --out.")] = True,
     as_json: Annotated[bool, typer.Option("--json", help="Print the summary as JSON.")] = False,
     penetration_audit: AuditOpt = False,
+    video: Annotated[
+        Path | None,
+        typer.Option(
+            help="Also film episode 0 (run again in this process, rendered once per agent step) to "
+            "this .mp4 or .gif (needs the video extra).",
+            dir_okay=False,
+        ),
+    ] = None,
 ) -> None:
     """Run a policy for some episodes; write traces and summaries to HDF5."""
     from stiffrl.experiments import rollout as ro
 
     t = _audited(load_task(task), penetration_audit)
     _policy_arg(t, policy)
+    if video is not None:
+        from stiffrl.io.video import VideoError, check_video_path
+
+        try:
+            check_video_path(video)
+        except VideoError as exc:
+            raise UsageError(f"--video: {exc}") from None
     jobs = ro.make_jobs(seed, episodes, _reset_options(offset_mm, tilt_deg))
     engine = make_backend("local", workers)
     records = _run_and_save(t, task, policy, jobs, engine, out, traces, "rollout", seed)
     summary = ro.summarise(records)
+    if video is not None:
+        from stiffrl.experiments.video import film_episode
+
+        _, frames = film_episode(t, policy, jobs[0], video)
+        err_console.print(f"filmed episode 0: {frames} frames to {video}")
     if as_json:
         sys.stdout.write(json.dumps(summary, indent=1) + "\n")
     else:

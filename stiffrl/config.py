@@ -514,6 +514,14 @@ class StateConfig(_Model):
     goal_depth_mm: PositiveFloat = 10.0
     force_scale_N: Vec3 = (20.0, 20.0, 40.0)
     torque_scale_Nm: Vec2 = (1.0, 1.0)
+    bound: PositiveFloat = Field(
+        10.0,
+        description=(
+            "the observation space is Box(-bound, bound): each normalised number is clipped to it. "
+            "The default 10 is 50 mm laterally, 200/400 N and 10 Nm at the default scales: beyond every "
+            "termination limit, so it binds only on a sample past a failure"
+        ),
+    )
 
     @field_validator("force_scale_N", "torque_scale_Nm")
     @classmethod
@@ -956,14 +964,55 @@ def _validate(model: type[BaseModel], path: Path, data: dict[str, Any]) -> Any:
         raise TaskError(f"{path}: {exc}") from None
 
 
+def shipped_tasks_dir() -> Path:
+    """The folder of the task files shipped with stiffrl (package data ``stiffrl.tasks``).
+
+    In a source checkout (an editable install) it is the repository's ``tasks/``; from a wheel, the
+    installed copy. Both are plain folders, so ``extends:`` between shipped tasks resolves.
+    """
+    from importlib.resources import files
+
+    return Path(str(files("stiffrl.tasks")))
+
+
+def shipped_tasks() -> list[str]:
+    """The names of the shipped task files (``peg``, ``gear``, …), sorted."""
+    return sorted(p.stem for p in shipped_tasks_dir().glob("*.yaml"))
+
+
+def resolve_task_path(spec: str | Path) -> Path:
+    """The file a task argument names: a path as given, else a shipped task's name.
+
+    ``tasks/peg.yaml`` (an existing file) is used as it is. A bare name that is not a file —
+    ``peg`` or ``peg.yaml`` — names the task shipped with stiffrl, so the same commands work from
+    an installed wheel outside the checkout. Anything else is returned unchanged (reading it then
+    reports that no such file exists).
+    """
+    path = Path(spec)
+    if path.exists() or len(path.parts) != 1:
+        return path
+    name = path.name if path.suffix in (".yaml", ".yml") else f"{path.name}.yaml"
+    shipped = shipped_tasks_dir() / name
+    return shipped if shipped.is_file() else path
+
+
 def load_task(path: str | Path) -> Task:
-    """Read and validate a task file (following ``extends``).
+    """Read and validate a task file (following ``extends``), or a shipped task by name.
+
+    Args:
+        path: a task file, or the name of a task shipped with stiffrl (``peg``; see
+            :func:`resolve_task_path` and :func:`shipped_tasks`).
 
     Raises:
         TaskError: the file is missing, not YAML, or fails validation; the message names the file,
             the field's path and the reason, on one line.
     """
-    path = Path(path)
+    given = Path(path)
+    path = resolve_task_path(given)
+    if not path.exists() and len(given.parts) == 1:
+        raise TaskError(
+            f"{given}: no such file, nor a shipped task of that name (shipped: {', '.join(shipped_tasks())})"
+        )
     return _validate(Task, path, _resolve_extends(path))
 
 

@@ -2,18 +2,19 @@
 
 from __future__ import annotations
 
-from pathlib import Path
+from typing import Any
 
 import gymnasium as gym
 
-#: The task file ``stiffrl/PegInHole-v0`` uses unless ``gym.make(..., task=...)`` names another.
-DEFAULT_PEG_TASK = Path(__file__).resolve().parents[2] / "tasks" / "peg.yaml"
+#: The shipped task ``stiffrl/PegInHole-v0`` uses unless ``gym.make(..., task=...)`` names another
+#: (a task file, a validated :class:`~stiffrl.config.Task`, or another shipped task's name).
+DEFAULT_PEG_TASK = "peg"
 
 
-def _peg_entry(task: object = None, record: bool = False) -> gym.Env:
+def _peg_entry(task: object = None, **kwargs: Any) -> gym.Env:
     from stiffrl.envs.insertion import InsertionEnv
 
-    return InsertionEnv(task if task is not None else DEFAULT_PEG_TASK, record=record)
+    return InsertionEnv(task if task is not None else DEFAULT_PEG_TASK, **kwargs)
 
 
 if "stiffrl/PegInHole-v0" not in gym.registry:

@@ -13,6 +13,7 @@ from gymnasium import spaces
 from stiffrl.config import GearGeometry, Task, load_task
 from stiffrl.envs.episode import Episode, EpisodeOptions, EpisodeSummary, ReferenceCommand
 from stiffrl.envs.rewards import step_reward
+from stiffrl.sim.camera import CameraSpec, render_rgb
 
 
 class InsertionEnv(gym.Env[np.ndarray, np.int64]):
@@ -31,7 +32,9 @@ class InsertionEnv(gym.Env[np.ndarray, np.int64]):
     may also pass a :class:`~stiffrl.envs.episode.ReferenceCommand` (an action index plus a
     reference velocity of their own); it is not part of the action space.
 
-    **Observation space**: ``Box(-inf, inf, (8,), float32)``, the paper's normalised state:
+    **Observation space**: ``Box(-b, b, (8,), float32)``, the paper's normalised state, each number
+    clipped to ``b = state.bound`` (default 10 — 50 mm, 200/400 N, 10 Nm at the default scales, past
+    every termination limit, so only a sample beyond a failure is ever clipped):
 
     ====  ==========================================  ========================================
     idx   quantity                                     normalisation (task ``state`` section)
@@ -76,16 +79,39 @@ class InsertionEnv(gym.Env[np.ndarray, np.int64]):
     each overrides the task's distribution for that episode. Randomness comes
     from ``self.np_random`` only, so the same seed gives the identical trajectory.
 
-    Version history: v0 — first release.
+    **Rendering**: ``render_mode="rgb_array"`` makes :meth:`render` return an H×W×3 uint8 picture of
+    the cell (pybullet's headless TinyRenderer, looking at the believed hole; ``camera`` sets the
+    view); ``render_fps`` is one frame per agent step. Rendering never changes the episode.
     """
 
-    metadata = {"render_modes": []}  # noqa: RUF012 - gymnasium's contract
+    metadata = {"render_modes": ["rgb_array"], "render_fps": 50}  # noqa: RUF012 - gymnasium's contract
 
-    def __init__(self, task: Task | str | Path, record: bool = False, diagnostics: bool = True) -> None:
+    def __init__(
+        self,
+        task: Task | str | Path,
+        record: bool = False,
+        diagnostics: bool = True,
+        render_mode: str | None = None,
+        camera: CameraSpec | None = None,
+    ) -> None:
+        """
+        Args:
+            task: a validated task, a task file, or the name of a shipped task (``"peg"``).
+            record: keep the 1 kHz traces of each episode (``env.episode.trace``).
+            diagnostics: contact diagnostics (penetration, peak contact force); off for training.
+            render_mode: ``None`` or ``"rgb_array"``.
+            camera: the view :meth:`render` uses (default: :class:`~stiffrl.sim.camera.CameraSpec`).
+        """
+        if render_mode not in (None, *self.metadata["render_modes"]):
+            raise ValueError(f"render_mode {render_mode!r}: expected None or 'rgb_array'")
         self.task = task if isinstance(task, Task) else load_task(task)
         self.episode = Episode(self.task, record=record, diagnostics=diagnostics)
         self.action_space = spaces.Discrete(self.task.n_actions)
-        self.observation_space = spaces.Box(-np.inf, np.inf, shape=(8,), dtype=np.float32)
+        bound = self.task.state.bound
+        self.observation_space = spaces.Box(-bound, bound, shape=(8,), dtype=np.float32)
+        self.render_mode = render_mode
+        self.camera = camera or CameraSpec()
+        self.metadata = {**self.metadata, "render_fps": 1000.0 / self.task.agent.period_ms}
         self._obs = np.zeros(8, dtype=np.float32)
 
     # -------------------------------------------------------------------------------- gym API
@@ -94,7 +120,7 @@ class InsertionEnv(gym.Env[np.ndarray, np.int64]):
     ) -> tuple[np.ndarray, dict[str, Any]]:
         super().reset(seed=seed)
         self.episode.begin(self.draw_options(options or {}))
-        return self.episode.observation(self._obs).copy(), self._info()
+        return self._observation(), self._info()
 
     def step(self, action: Any) -> tuple[np.ndarray, float, bool, bool, dict[str, Any]]:
         a = action if isinstance(action, ReferenceCommand) else int(action)
@@ -103,13 +129,29 @@ class InsertionEnv(gym.Env[np.ndarray, np.int64]):
         summary = self.episode.run(a)
         done = self.episode.done
         reward = step_reward(self.task.reward, summary, done)
-        obs = self.episode.observation(self._obs).copy()
-        return obs, reward, done, False, self._info()
+        return self._observation(), reward, done, False, self._info()
+
+    def render(self) -> np.ndarray | None:
+        """The cell as an H×W×3 uint8 frame (``render_mode="rgb_array"``); None without a render mode."""
+        if self.render_mode is None:
+            return None
+        cell = self.episode.cell
+        part = cell.grasp.part if getattr(cell, "grasp", None) is not None else None
+        return render_rgb(cell.client, cell.units, self._look_at(), self.camera, part_body=part)
 
     def close(self) -> None:
         self.episode.close()
 
     # ------------------------------------------------------------------------------- helpers
+    def _observation(self) -> np.ndarray:
+        bound = self.task.state.bound
+        return np.clip(self.episode.observation(self._obs), -bound, bound).astype(np.float32, copy=False)
+
+    def _look_at(self) -> np.ndarray:
+        ep = self.episode
+        hole = getattr(ep, "nominal_hole", None)
+        return np.asarray(hole if hole is not None else ep.cell.nominal_hole_top, dtype=float)
+
     def draw_options(self, options: dict[str, Any]) -> EpisodeOptions:
         """This episode's start offset, hole error and tilt: from ``options`` or the task."""
         unknown = set(options) - {"offset_mm", "hole_error_mm", "tilt_deg", "mesh_error_deg"}
@@ -181,6 +223,8 @@ class InsertionEnv(gym.Env[np.ndarray, np.int64]):
         return info
 
 
-def make_env(task: Task | str | Path, record: bool = False, diagnostics: bool = True) -> InsertionEnv:
-    """The env for a task file or a validated task (``diagnostics``: see :class:`Episode`)."""
-    return InsertionEnv(task, record=record, diagnostics=diagnostics)
+def make_env(
+    task: Task | str | Path, record: bool = False, diagnostics: bool = True, render_mode: str | None = None
+) -> InsertionEnv:
+    """The env for a task file, a shipped task's name or a validated task (see :class:`InsertionEnv`)."""
+    return InsertionEnv(task, record=record, diagnostics=diagnostics, render_mode=render_mode)

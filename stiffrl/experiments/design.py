@@ -19,6 +19,7 @@ from stiffrl.config import (
     TaskError,
     load_design_spec,
     load_task,
+    resolve_task_path,
 )
 from stiffrl.control import stiffness as stf
 
@@ -108,7 +109,7 @@ def write_designed(result: DesignResult, out: Path, task_path: Path | None) -> N
     header = f"# Written by `stiffrl design-stiffness` from {result.source}.\n"
     if task_path is not None:
         task = load_task(task_path)
-        rel = os.path.relpath(Path(task_path).resolve(), out.resolve().parent)
+        rel = os.path.relpath(resolve_task_path(task_path).resolve(), out.resolve().parent)
         actions = [
             *task.stiffness.action_names,
             *[n for n in entries if n not in task.stiffness.action_names],

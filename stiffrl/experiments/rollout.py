@@ -103,11 +103,14 @@ def make_policy(task: Task, spec: str | PolicySource) -> Policy:
     return make_baseline(task, spec)
 
 
-def run_episode(env: Any, policy: Policy, job: EpisodeJob, record: bool) -> EpisodeRecord:
+def run_episode(
+    env: Any, policy: Policy, job: EpisodeJob, record: bool, observer: Callable[[Any], None] | None = None
+) -> EpisodeRecord:
     """Run one episode to its end and package it.
 
     An exception inside the episode ends that episode with ``failure_reason="error"`` and the
-    message in ``detail``: one bad episode never loses the others.
+    message in ``detail``: one bad episode never loses the others. ``observer(env)``, if given, is
+    called after the reset and after every step (e.g. to render a frame).
     """
     actions: list[int] = []
     ret = 0.0
@@ -115,12 +118,16 @@ def run_episode(env: Any, policy: Policy, job: EpisodeJob, record: bool) -> Epis
         obs, info = env.reset(seed=job.seed, options=job.options)
         policy.reset(np.random.default_rng([job.seed, 1]))
         done = env.episode.done
+        if observer is not None:
+            observer(env)
         while not done:
             a = policy.act(obs, info)
             actions.append(a if isinstance(a, int) else a.action)
             obs, r, term, trunc, info = env.step(a)
             ret += r
             done = term or trunc
+            if observer is not None:
+                observer(env)
         summary = env.episode.summary.as_dict()
     except Exception as exc:
         summary = {

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import warnings
 from pathlib import Path
 
 import gymnasium as gym
@@ -24,8 +25,27 @@ def env():
     e.close()
 
 
-def test_check_env_passes(env: InsertionEnv) -> None:
-    check_env(env, skip_render_check=True)
+def test_check_env_passes_with_warnings_as_errors() -> None:
+    """Gymnasium's checker, render check included, with every warning it raises an error (its
+    warnings are how it reports infinite bounds, dtype mismatches, non-determinism, missing spec)."""
+    import stiffrl.envs  # noqa: F401 - registers
+
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        e = gym.make("stiffrl/PegInHole-v0", render_mode="rgb_array")
+        try:
+            check_env(e.unwrapped)
+        finally:
+            e.close()
+
+
+def test_observation_bounds_are_finite_and_the_task_sets_them(env: InsertionEnv) -> None:
+    space = env.observation_space
+    assert np.all(np.isfinite(space.low)) and np.all(np.isfinite(space.high))
+    assert (
+        space.high.tolist() == [env.task.state.bound] * 8
+        and space.low.tolist() == [-env.task.state.bound] * 8
+    )
 
 
 def test_registered_id_makes_the_env() -> None:
