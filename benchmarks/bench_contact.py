@@ -20,7 +20,9 @@ import time
 import pybullet as p
 
 from stiffrl.sim.contact import contact_wrench, contact_wrench_numpy, jam_depth_geometric_m
-from stiffrl.sim.scene import (
+from stiffrl.sim.units import Units
+from stiffrl.sim.world import PhysicsSettings
+from stiffrl.testing.rigs import (
     ForceLimitedServo,
     PegInHoleCell,
     RigidHold,
@@ -28,8 +30,6 @@ from stiffrl.sim.scene import (
     drive_insert,
     push_insert,
 )
-from stiffrl.sim.units import Units
-from stiffrl.sim.world import PhysicsSettings
 
 MM = 1e-3
 #: Steps of the 10 N push (3 s): a sustained push makes the wedge creep, so the depth is read at a fixed time.

@@ -36,9 +36,9 @@ def main() -> None:
     def measured(about):  # the episode calls this once per tick (diagnostics on)
         out = contact_wrench(about)
         c, u = cell.client, cell.units.length
-        man = [_deepest(p.getContactPoints(cell.peg, b, physicsClientId=c), u) for b in cell.fixed_bodies]
+        man = [_deepest(p.getContactPoints(cell.part, b, physicsClientId=c), u) for b in cell.fixed_bodies]
         fresh = [
-            _deepest(p.getClosestPoints(cell.peg, b, 0.0, physicsClientId=c), u) for b in cell.fixed_bodies
+            _deepest(p.getClosestPoints(cell.part, b, 0.0, physicsClientId=c), u) for b in cell.fixed_bodies
         ]
         rows.append((ep.t, man[0], max(man[1:]), fresh[0], max(fresh[1:])))
         return out

@@ -47,10 +47,12 @@ def main() -> None:
     q, qd = cell.read_joints()
     fk = (ep.tip, ep.rot, ep.jac)
     r_cmd = rotvec_times_floats(1e-3, 2e-3, 0.0, ep.r0_flat)
-    n_points = len(p.getContactPoints(cell.peg, cell.hole, -2, -2, cell.client))
+    n_points = len(p.getContactPoints(cell.part, cell.fixture, -2, -2, cell.client))
     calls = {
         "contact sums (diagnostics)": lambda: cell.contact_wrench(ep.tip),
-        "  of which getContactPoints": lambda: p.getContactPoints(cell.peg, cell.hole, -2, -2, cell.client),
+        "  of which getContactPoints": lambda: p.getContactPoints(
+            cell.part, cell.fixture, -2, -2, cell.client
+        ),
         "grasp spring (4 reads, 4 writes)": cell.grasp.apply,
         "Newton IK step": lambda: ik_step(cell.chain, q, ep.x_cmd, r_cmd, fk=fk),
         "  of which the 6×6 solve": lambda: _solve(ep.jac, [1e-6] * 6),

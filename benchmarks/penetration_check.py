@@ -11,8 +11,9 @@ import pybullet as p
 from stiffrl.agents.baselines import OraclePolicy
 from stiffrl.config import load_task
 from stiffrl.envs.insertion import InsertionEnv
+from stiffrl.sim.bodies import get_tip_pose
 from stiffrl.sim.contact import peg_hole_overlap_m
-from stiffrl.sim.scene import HoleGeometry, get_tip_pose
+from stiffrl.sim.scene import HoleGeometry
 
 task = load_task("tasks/peg.yaml")
 g = task.geometry
@@ -33,7 +34,7 @@ while not done:
         ep._tick()
         _, n, pen = cell.contact_wrench(cell.part_tip())
         if n:
-            pos, quat = get_tip_pose(cell.client, cell.peg, cell.com_from_tip, cell.units)
+            pos, quat = get_tip_pose(cell.client, cell.part, cell.com_from_tip, cell.units)
             axis = np.array(p.getMatrixFromQuaternion(quat)).reshape(3, 3)[:, 2]
             geo = peg_hole_overlap_m(cell.peg_geometry, pos, axis, hole, ep.true_hole, n_samples=360)
             if pen > worst_rep[0]:

@@ -17,7 +17,7 @@ The reference is x_traj + o, where the offset o moves at the velocity of the cur
 (always zero for the paper's method; the conventional method's direction × step / period; any
 velocity a scripted search such as the spiral commands through :class:`ReferenceCommand`).
 
-Nothing here imports pybullet: the simulator is behind the cell (:func:`stiffrl.sim.cell.make_cell`).
+Nothing here imports pybullet: the simulator is behind the cell (:func:`stiffrl.sim.cells.make_cell`).
 """
 
 from __future__ import annotations
@@ -40,7 +40,7 @@ from stiffrl.control.kinematics import (
     rotvec_to_matrix,
 )
 from stiffrl.control.trajectory import LinearDescent
-from stiffrl.sim.cell import make_cell
+from stiffrl.sim.cells import make_cell
 from stiffrl.sim.sensor import WristSensor
 
 #: Failure reasons an episode can end with (``None`` while running or on success).

@@ -154,8 +154,8 @@ def _bare_step_cost(env: InsertionEnv, n: int = 500) -> float:
     ep = env.episode
     env.reset(seed=0, options={"offset_mm": (-3.0, 3.0)})
     client = ep.cell.client
-    p.removeBody(ep.cell.peg, physicsClientId=client)
-    p.removeBody(ep.cell.hole, physicsClientId=client)
+    p.removeBody(ep.cell.part, physicsClientId=client)
+    p.removeBody(ep.cell.fixture, physicsClientId=client)
     t0 = time.perf_counter()
     for _ in range(n):
         p.stepSimulation(physicsClientId=client)

@@ -20,9 +20,9 @@ import math
 from collections.abc import Sequence
 
 import numpy as np
-import pybullet as p
 
 from stiffrl.kernels import KERNELS
+from stiffrl.sim._bullet import p
 from stiffrl.sim.scene import HoleGeometry, PegGeometry
 from stiffrl.sim.units import Units
 

@@ -36,10 +36,10 @@ from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
-import pybullet as p
 
 from stiffrl.config import GearGeometry
-from stiffrl.sim.scene import _frustum_obj, _set_margin, _write_unique, build_free_part
+from stiffrl.sim._bullet import p
+from stiffrl.sim.bodies import build_free_part, frustum_obj, set_margin, write_unique
 from stiffrl.sim.units import Units
 
 #: Pressure angle of the involute (rad): the standard 20°.
@@ -244,7 +244,7 @@ def build_moving_gear(
     scale = units.length
     half = gear.width_m / 2.0
     with tempfile.TemporaryDirectory(prefix="stiffrl_gear_") as tmp:
-        mesh = _write_unique(Path(tmp), "gear", ".obj", gear_obj(gear, scale, bore_radius_m, bore_segments))
+        mesh = write_unique(Path(tmp), "gear", ".obj", gear_obj(gear, scale, bore_radius_m, bore_segments))
         shape = p.createCollisionShape(
             p.GEOM_MESH,
             fileName=str(mesh),
@@ -280,7 +280,7 @@ def build_fixed_gear(
     bottom-face centre at ``bottom_centre_m`` and tooth 0 at ``yaw_rad`` about +z."""
     scale = units.length
     with tempfile.TemporaryDirectory(prefix="stiffrl_gear_") as tmp:
-        mesh = _write_unique(Path(tmp), "fixed_gear", ".obj", gear_obj(gear, scale, None))
+        mesh = write_unique(Path(tmp), "fixed_gear", ".obj", gear_obj(gear, scale, None))
         shape = p.createCollisionShape(
             p.GEOM_MESH, fileName=str(mesh), flags=p.URDF_INITIALIZE_SAT_FEATURES, physicsClientId=client
         )
@@ -292,7 +292,7 @@ def build_fixed_gear(
         physicsClientId=client,
     )
     p.changeDynamics(body, -1, lateralFriction=friction, physicsClientId=client)
-    _set_margin(client, body, units, collision_margin_m)
+    set_margin(client, body, units, collision_margin_m)
     return body
 
 
@@ -336,14 +336,14 @@ def build_shaft(
     names, flags = ["", ""], [0, 0]
     with tempfile.TemporaryDirectory(prefix="stiffrl_shaft_") as tmp:
         if tip_chamfer_m > 0.0:
-            text = _frustum_obj(
+            text = frustum_obj(
                 radius_m * s, (radius_m - tip_chamfer_m) * s, -tip_chamfer_m * s, 0.0, SHAFT_FRUSTUM_VERTICES
             )
             types.append(p.GEOM_MESH)
             radii.append(0.0)
             lengths.append(0.0)
             frames.append([0.0, 0.0, 0.0])
-            names.append(str(_write_unique(Path(tmp), "shaft_tip", ".obj", text)))
+            names.append(str(write_unique(Path(tmp), "shaft_tip", ".obj", text)))
             flags.append(p.URDF_INITIALIZE_SAT_FEATURES)
         shape = p.createCollisionShapeArray(
             shapeTypes=types,
@@ -362,7 +362,7 @@ def build_shaft(
         physicsClientId=client,
     )
     p.changeDynamics(body, -1, lateralFriction=friction, physicsClientId=client)
-    _set_margin(client, body, units, collision_margin_m)
+    set_margin(client, body, units, collision_margin_m)
     return body
 
 

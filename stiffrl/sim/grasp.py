@@ -17,10 +17,10 @@ from collections.abc import Sequence
 from dataclasses import dataclass
 
 import numpy as np
-import pybullet as p
 
 from stiffrl.control.kinematics import matrix_to_quat
 from stiffrl.kernels import KERNELS
+from stiffrl.sim._bullet import p
 from stiffrl.sim.units import Units
 
 

@@ -28,8 +28,6 @@ from collections.abc import Sequence
 from dataclasses import dataclass
 
 import numpy as np
-import pybullet as pb
-import pybullet_data
 from numpy.typing import ArrayLike, NDArray
 
 from stiffrl.control.kinematics import (
@@ -40,6 +38,8 @@ from stiffrl.control.kinematics import (
     rpy_to_matrix,
 )
 from stiffrl.kernels import KERNELS
+from stiffrl.sim._bullet import p as pb
+from stiffrl.sim._bullet import pybullet_data
 from stiffrl.sim.units import SI, Units
 
 __all__ = ["HOME_Q", "ToolSpec", "XArm6", "chain_from_urdf", "xarm6_urdf"]

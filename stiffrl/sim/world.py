@@ -13,8 +13,7 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 from typing import Literal
 
-import pybullet as p
-
+from stiffrl.sim._bullet import p
 from stiffrl.sim.units import Units
 
 

@@ -12,7 +12,7 @@ import yaml
 from stiffrl.agents.baselines import make_baseline
 from stiffrl.config import TaskError, load_task, task_from_yaml_text
 from stiffrl.envs.insertion import make_env
-from stiffrl.sim.cell import make_cell
+from stiffrl.sim.cells import make_cell
 
 TASKS = Path(__file__).resolve().parents[2] / "tasks"
 

@@ -18,7 +18,7 @@ def test_a_positive_tilt_leans_the_parts_top_away_from_the_hole() -> None:
     try:
         env.reset(seed=0, options={"offset_mm": (-3.0, 3.0), "hole_error_mm": (0.0, 0.0), "tilt_deg": 2.0})
         cell = env.episode.cell
-        _, quat = p.getBasePositionAndOrientation(cell.peg, physicsClientId=cell.client)
+        _, quat = p.getBasePositionAndOrientation(cell.part, physicsClientId=cell.client)
         axis = np.asarray(p.getMatrixFromQuaternion(quat)).reshape(3, 3)[:, 2]  # tip → grasp
         tilt = math.degrees(math.acos(axis[2]))
         away = np.array([-1.0, 1.0]) / math.sqrt(2.0)  # from the hole toward the start

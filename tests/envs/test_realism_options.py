@@ -71,11 +71,11 @@ def test_contact_compliance_option_reaches_the_hole() -> None:
     )
     ep = Episode(task)
     ep.begin(EpisodeOptions(offset_m=(-3e-3, 3e-3)))
-    info = p.getDynamicsInfo(ep.cell.hole, -1, physicsClientId=ep.cell.client)
+    info = p.getDynamicsInfo(ep.cell.fixture, -1, physicsClientId=ep.cell.client)
     assert (info[9], info[8]) == pytest.approx((2e5, 300.0))
     rigid = Episode(load_task(TASKS / "peg.yaml"))
     rigid.begin(EpisodeOptions(offset_m=(-3e-3, 3e-3)))
-    assert p.getDynamicsInfo(rigid.cell.hole, -1, physicsClientId=rigid.cell.client)[9] == -1.0  # unset
+    assert p.getDynamicsInfo(rigid.cell.fixture, -1, physicsClientId=rigid.cell.client)[9] == -1.0  # unset
     ep.close()
     rigid.close()
 

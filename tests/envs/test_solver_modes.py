@@ -11,9 +11,9 @@ import pytest
 
 from stiffrl.config import load_task
 from stiffrl.envs.insertion import InsertionEnv
-from stiffrl.sim import scene
 from stiffrl.sim.contact import contact_wrench
 from stiffrl.sim.world import PhysicsSettings
+from stiffrl.testing import rigs
 
 TASKS = Path(__file__).resolve().parents[2] / "tasks"
 
@@ -26,7 +26,7 @@ def test_top_face_contact_holds_a_chamfered_peg_at_the_surface_settings(iteratio
     SAT as with the full 500 + SAT."""
     sat = iterations == 500
     s = dataclasses.replace(PhysicsSettings(), enable_sat=sat, num_solver_iterations=iterations)
-    cell = scene.build_cell(
+    cell = rigs.build_cell(
         dataclasses.replace(s, contact_breaking_threshold=1e-4),
         tip_chamfer_m=0.5e-3,
         tip_xy_m=(-3e-3, 3e-3),

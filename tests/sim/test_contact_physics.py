@@ -13,27 +13,16 @@ import numpy as np
 import pybullet as p
 import pytest
 
+from stiffrl.sim.bodies import get_tip_pose, reset_tip_pose
 from stiffrl.sim.contact import (
     contact_wrench,
     contact_wrench_numpy,
     jam_depth_geometric_m,
     peg_hole_overlap_m,
 )
-from stiffrl.sim.scene import (
-    ForceLimitedServo,
-    HoleGeometry,
-    PegGeometry,
-    RigidHold,
-    build_cell,
-    build_hole,
-    build_peg,
-    drive_insert,
-    get_tip_pose,
-    hull_circumradius,
-    push_insert,
-    reset_tip_pose,
-)
+from stiffrl.sim.scene import HoleGeometry, PegGeometry, build_hole, build_peg, hull_circumradius
 from stiffrl.sim.world import PhysicsSettings, connect, disconnect
+from stiffrl.testing.rigs import ForceLimitedServo, RigidHold, build_cell, drive_insert, push_insert
 
 MM = 1e-3
 UM = 1e-6

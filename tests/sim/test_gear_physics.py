@@ -17,7 +17,7 @@ import pytest
 from stiffrl.config import load_task
 from stiffrl.sim import gear as G
 from stiffrl.sim import world
-from stiffrl.sim.cell import physics_settings
+from stiffrl.sim.cells import physics_settings
 
 MM = 1e-3
 UM = 1e-6

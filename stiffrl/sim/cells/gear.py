@@ -1,6 +1,6 @@
 """The gear cell: the xArm6 holds a spur gear whose bore goes onto a fixed shaft between two fixed gears.
 
-The same :class:`~stiffrl.sim.cell.AssemblyCell` interface as the peg cell, so the episode loop,
+The same :class:`~stiffrl.sim.cells.base.AssemblyCell` interface as the peg cell, so the episode loop,
 the env, the rollouts and the CLI run it unchanged. What differs:
 
 * the *hole* is the shaft: :attr:`hole_top` is the centre of the shaft's top face, and depths are of
@@ -17,13 +17,13 @@ from __future__ import annotations
 import math
 
 import numpy as np
-import pybullet as p
 
 from stiffrl.config import GearGeometry, Task, TaskError
 from stiffrl.control.kinematics import matrix_to_quat
 from stiffrl.sim import contact as contact_mod
 from stiffrl.sim import gear as gear_mod
-from stiffrl.sim.cell import AssemblyCell
+from stiffrl.sim._bullet import p
+from stiffrl.sim.cells.base import AssemblyCell
 
 #: The gear may go this far below its seat (m) before the episode calls it "outside" (it cannot: the
 #: collar holds it; a margin for the solver).
@@ -42,6 +42,9 @@ class GearCell(AssemblyCell):
     """
 
     def __init__(self, task: Task) -> None:
+        if not isinstance(task.geometry, GearGeometry):
+            raise TypeError(f"the gear cell needs a gear geometry, got {task.geometry.kind!r}")
+        self.geometry: GearGeometry = task.geometry
         super().__init__(task)
         depth = task.termination.success_depth_mm * 1e-3
         if depth > self.seat_depth_m:
@@ -53,11 +56,10 @@ class GearCell(AssemblyCell):
         self.mesh_yaw_rad = 0.0
 
     def _init_part(self) -> None:
-        geo = self.task.geometry
-        assert isinstance(geo, GearGeometry)
+        geo = self.geometry
         self.gear = gear_mod.from_task(geo)
-        self.peg_mass = geo.gear_mass_kg
-        self.peg_inertia = self.gear.moving.inertia_moving(geo.gear_mass_kg, self.gear.bore_radius_m)
+        self.part_mass = geo.gear_mass_kg
+        self.part_inertia = self.gear.moving.inertia_moving(geo.gear_mass_kg, self.gear.bore_radius_m)
         self.nominal_hole_top = np.asarray(geo.shaft_position_m, dtype=float)
         self.seat_depth_m = self.gear.seat_depth_m
         self.insert_depth_m = self.gear.shaft_above_gears_m
@@ -80,22 +82,21 @@ class GearCell(AssemblyCell):
         pass
 
     def _build_part(self, tip_m: np.ndarray, part_rot: np.ndarray) -> None:
-        c, s, geo = self.client, self.settings, self.task.geometry
-        assert isinstance(geo, GearGeometry)
+        c, s, geo = self.client, self.settings, self.geometry
         # the gear's start yaw about the world z (its axis points up)
         yaw0 = math.atan2(part_rot[1, 0], part_rot[0, 0])
         self.mesh_yaw_rad = yaw0 + self._mesh_error
         self.fixed_bodies = gear_mod.build_fixed_parts(
             c, self.units, self.gear, self.hole_top, self.mesh_yaw_rad, geo.friction, s.collision_margin_m
         )
-        self.hole = self.fixed_bodies[0]
-        self.peg = gear_mod.build_moving_gear(
+        self.fixture = self.fixed_bodies[0]  # the shaft
+        self.part = gear_mod.build_moving_gear(
             c,
             self.units,
             self.gear.moving,
             self.gear.bore_radius_m,
             self.gear.bore_segments,
-            self.peg_mass,
+            self.part_mass,
             1.0,  # Bullet multiplies the pair's coefficients: the fixed parts carry μ
             tip_m,
             matrix_to_quat(part_rot).tolist(),
@@ -107,7 +108,7 @@ class GearCell(AssemblyCell):
         total, n, pen = np.zeros(6), 0, 0.0
         for body in self.fixed_bodies:
             w, k, d = contact_mod.contact_wrench(
-                self.client, self.peg, body, about, self.units, self.settings.num_sub_steps
+                self.client, self.part, body, about, self.units, self.settings.num_sub_steps
             )
             if k:
                 total += w
@@ -126,7 +127,7 @@ class GearCell(AssemblyCell):
         del n_samples
         deepest = 0.0
         for body in self.fixed_bodies:
-            for cp in p.getClosestPoints(self.peg, body, 0.0, physicsClientId=self.client):
+            for cp in p.getClosestPoints(self.part, body, 0.0, physicsClientId=self.client):
                 deepest = max(deepest, -cp[8] / self.units.length)
         return deepest
 
@@ -146,5 +147,5 @@ class GearCell(AssemblyCell):
         return abs(self.mesh_error()) < MESH_TOLERANCE_RAD
 
     def _part_pose(self) -> tuple[np.ndarray, tuple[float, ...]]:
-        pos, quat = p.getBasePositionAndOrientation(self.peg, physicsClientId=self.client)
+        pos, quat = p.getBasePositionAndOrientation(self.part, physicsClientId=self.client)
         return np.asarray(pos) / self.units.length, quat

@@ -1,26 +1,30 @@
 """The assembly cell: the simulator behind named accessors (dm_control's Physics, for stiffrl).
 
-An :class:`AssemblyCell` owns one pybullet client with the xArm6, the fixed hole block and the held
-part on its compliant grasp. Everything it returns is SI in the world frame; the simulator's own
-units (millimetres by default) never leave ``stiffrl.sim``. The episode loop in
-``stiffrl.envs.episode`` reads and drives the cell only through these methods.
+An assembly cell owns one pybullet client with the xArm6, the fixture (the hole block, or the
+shaft and fixed gears) and the held part on its compliant grasp. Everything it returns is SI in the
+world frame; the simulator's own units (millimetres by default) never leave ``stiffrl.sim``. The
+episode loop in ``stiffrl.envs.episode`` reads and drives the cell only through these methods.
 
-Each :meth:`reset` rebuilds the world from scratch (``resetSimulation``), so an episode never
-inherits contact caches or solver warm starts from the one before: the same options give the
-same trajectory whatever ran earlier in the process.
+:class:`AssemblyCell` is the part that every task shares (world, robot, grasp, the 1 kHz step,
+reading joints and the grasp); one subclass per part type builds its part and fixture and measures
+their contact: :class:`~stiffrl.sim.cells.peg.PegCell`, :class:`~stiffrl.sim.cells.gear.GearCell`.
+
+Each :meth:`AssemblyCell.reset` rebuilds the world from scratch (``resetSimulation``), so an
+episode never inherits contact caches or solver warm starts from the one before: the same options
+give the same trajectory whatever ran earlier in the process.
 """
 
 from __future__ import annotations
 
 import math
+from abc import ABC, abstractmethod
 
 import numpy as np
-import pybullet as p
 
-from stiffrl.config import GearGeometry, PhysicsConfig, Task, TaskError
-from stiffrl.control.kinematics import SerialChain, matrix_to_quat, rot_x
-from stiffrl.sim import contact as contact_mod
-from stiffrl.sim import scene, world
+from stiffrl.config import PhysicsConfig, Task, TaskError
+from stiffrl.control.kinematics import SerialChain, rot_x
+from stiffrl.sim import world
+from stiffrl.sim._bullet import p
 from stiffrl.sim.grasp import CompliantGrasp, GraspParams
 from stiffrl.sim.robot import HOME_Q, ToolSpec, XArm6
 from stiffrl.sim.units import Units
@@ -48,8 +52,13 @@ def physics_settings(cfg: PhysicsConfig) -> world.PhysicsSettings:
     )
 
 
-class AssemblyCell:
-    """The xArm6, the hole block and the grasped peg, for one task.
+class AssemblyCell(ABC):
+    """The xArm6, a fixture and a grasped part, for one task (the base of every part type).
+
+    A subclass sets, in :meth:`_init_part`, the part's mass and inertia (:attr:`part_mass`,
+    :attr:`part_inertia`), :attr:`com_from_tip`, :attr:`nominal_hole_top` and :attr:`depth_limit_m`,
+    and builds its bodies in :meth:`_build_fixture` and :meth:`_build_part` (setting :attr:`part`
+    and :attr:`fixture`, the pybullet body ids).
 
     Args:
         task: the validated task (only its geometry, physics, robot and grasp sections are used).
@@ -57,6 +66,10 @@ class AssemblyCell:
     Raises:
         TaskError: for a geometry this cell cannot build.
     """
+
+    #: The depth (m, below the hole top) that ends the insertion phase, where it differs from the
+    #: success depth (the gear: its tooth face); ``None`` for a part with one phase in the bore.
+    insert_depth_m: float | None = None
 
     def __init__(self, task: Task) -> None:
         self.task = task
@@ -80,41 +93,43 @@ class AssemblyCell:
         self._qd = np.zeros(6)
         self.hole_top = self.nominal_hole_top.copy()
         self.grasp: CompliantGrasp | None = None
-        self.peg = -1
-        self.hole = -1
+        #: pybullet body ids of the held part and of the fixture (-1 before the first reset)
+        self.part = -1
+        self.fixture = -1
         com_in_part = np.array([0.0, 0.0, self.com_from_tip])
         self.com_in_tool = np.asarray(self.tool.tcp_xyz) + PART_IN_TOOL @ com_in_part
 
+    # ----------------------------------------------------------------- what a part type provides
+    @abstractmethod
     def _init_part(self) -> None:
-        """The part's and the fixture's sizes (the peg and the hole)."""
-        geo = self.task.geometry
-        assert not isinstance(geo, GearGeometry)
-        self.peg_geometry = scene.PegGeometry(
-            geo.peg_diameter_mm * 1e-3, geo.peg_length_mm * 1e-3, geo.peg_tip_chamfer_mm * 1e-3
-        )
-        self.peg_mass = geo.peg_mass_kg
-        self.peg_inertia = self.peg_geometry.inertia_diagonal_kg_m2(geo.peg_mass_kg)
-        self.hole_geometry = scene.HoleGeometry(
-            geo.hole_diam_m,
-            geo.hole_depth_mm * 1e-3,
-            geo.hole_wall_mm * 1e-3,
-            geo.hole_sides,
-            geo.hole_edge_chamfer_mm * 1e-3,
-        )
-        self.nominal_hole_top = np.asarray(geo.hole_position_m, dtype=float)
-        self.depth_limit_m = geo.hole_depth_mm * 1e-3
-        # the part's COM in the tool frame at rest (the tip is at the TCP)
-        self.com_from_tip = self.peg_geometry.com_from_tip_m  # an integral: compute once
+        """The part's and the fixture's sizes, mass (kg), inertia (kg·m²) and reference points (m)."""
 
+    @abstractmethod
+    def _build_fixture(self) -> None:
+        """The fixed part of the scene, at :attr:`hole_top`."""
+
+    @abstractmethod
+    def _build_part(self, tip_m: np.ndarray, part_rot: np.ndarray) -> None:
+        """The held part, tip at ``tip_m`` (m), part frame ``part_rot``."""
+
+    @abstractmethod
+    def contact_wrench(self, about: np.ndarray) -> tuple[np.ndarray, int, float]:
+        """True contact wrench of the environment on the part about ``about`` (N, Nm), the number
+        of contact points and the deepest reported penetration (m)."""
+
+    @abstractmethod
+    def geometric_overlap(self, n_samples: int = 240) -> float:
+        """Interpenetration of part and fixture from their poses alone (m): the ground truth for a
+        reported contact depth."""
+
+    @abstractmethod
     def surface_radius_m(self, margin_m: float) -> float:
-        """Beyond this distance of the tip from the hole axis the tip face cannot reach into the bore
-        (plus ``margin_m``): where the episode may use the top-face solver settings."""
-        peg = self.peg_geometry
-        return self.hole_geometry.radius_m - (peg.radius_m - peg.tip_chamfer_m) + margin_m
+        """Beyond this distance of the tip from the hole axis the part may use the top-face solver
+        settings (plus ``margin_m``)."""
 
+    @abstractmethod
     def part_in_place(self) -> bool:
-        """Besides depth and lateral position, is the part where success needs it? (The peg: always.)"""
-        return True
+        """Besides depth and lateral position, is the part where success needs it?"""
 
     def _build_robot(self) -> None:
         self.robot = XArm6(self.client, self.units, self.tool, self.task.robot.base_position_m)
@@ -124,10 +139,9 @@ class AssemblyCell:
         """Rebuild the world: arm at ``q0`` (rad), hole top centre at ``hole_top`` (m), part at rest.
 
         The part starts in its grasp, displaced by its static sag m·g/k so the grasp starts near
-        equilibrium. ``mesh_error_rad`` is the gear cell's (the peg has no teeth; it must be 0).
+        equilibrium. ``mesh_error_rad`` is the gear cell's (a part without teeth must get 0).
         """
-        if mesh_error_rad:
-            raise ValueError("mesh_error_rad is for a gear task")
+        del mesh_error_rad  # a part type with teeth takes it in its own reset
         c = self.client
         p.resetSimulation(physicsClientId=c)
         world.apply_settings(c, self.settings)
@@ -139,14 +153,14 @@ class AssemblyCell:
         tip, rot, _ = self.chain.forward_jacobian(q0)
         part_rot = rot @ PART_IN_TOOL
         grasp = self.task.grasp
-        sag = np.array([0.0, 0.0, -self.peg_mass * 9.81 / grasp.translational_stiffness_N_per_m])
+        sag = np.array([0.0, 0.0, -self.part_mass * 9.81 / grasp.translational_stiffness_N_per_m])
         self._build_part(tip + sag, part_rot)
         self.grasp = CompliantGrasp(
             c,
             self.units,
             self.robot.body_id,
             self.robot.tool_link_index,
-            self.peg,
+            self.part,
             GraspParams(
                 grasp.translational_stiffness_N_per_m,
                 grasp.translational_damping_ratio,
@@ -155,8 +169,8 @@ class AssemblyCell:
                 grasp.torsion_stiffness_Nm_per_rad,
                 grasp.torsion_damping_ratio,
             ),
-            self.peg_mass,
-            self.peg_inertia,
+            self.part_mass,
+            self.part_inertia,
             self.com_in_tool,
             PART_IN_TOOL,
         )
@@ -165,50 +179,6 @@ class AssemblyCell:
                 f"grasp: the explicit grasp spring is unstable at {self.task.dt * 1e3:g} ms "
                 f"(limit {self.grasp.stability_dt_limit_s * 1e3:.2f} ms): lower its stiffness"
             )
-
-    def _build_fixture(self) -> None:
-        """The fixed part of the scene: the hole block at :attr:`hole_top`."""
-        c, s, geo = self.client, self.settings, self.task.geometry
-        assert not isinstance(geo, GearGeometry)
-        self.hole = scene.build_hole(
-            c,
-            self.units,
-            hole_diameter_m=geo.hole_diam_m,
-            depth_m=geo.hole_depth_mm * 1e-3,
-            wall_m=geo.hole_wall_mm * 1e-3,
-            n_sides=geo.hole_sides,
-            position_m=self.hole_top,
-            friction=geo.friction,
-            edge_chamfer_m=geo.hole_edge_chamfer_mm * 1e-3,
-            collision_margin_m=s.collision_margin_m,
-        )
-        phys = self.task.physics
-        if phys.contact_stiffness_N_per_m is not None:
-            assert phys.contact_damping_Ns_per_m is not None
-            scene.set_contact_compliance(
-                c, self.hole, self.units, phys.contact_stiffness_N_per_m, phys.contact_damping_Ns_per_m
-            )
-
-    def _build_part(self, tip_m: np.ndarray, part_rot: np.ndarray) -> None:
-        """The held part (the peg), tip at ``tip_m`` (m), part frame ``part_rot``."""
-        c, s, geo = self.client, self.settings, self.task.geometry
-        assert not isinstance(geo, GearGeometry)
-        self.peg = scene.build_peg(
-            c,
-            self.units,
-            diameter_m=self.peg_geometry.diameter_m,
-            length_m=self.peg_geometry.length_m,
-            tip_chamfer_m=self.peg_geometry.tip_chamfer_m,
-            mass_kg=self.peg_mass,
-            friction=geo.friction,
-            position_m=tip_m,
-            orientation_xyzw=matrix_to_quat(part_rot).tolist(),
-            collision_margin_m=s.collision_margin_m,
-            collision=geo.peg_collision,
-            hull_vertices=geo.peg_hull_vertices,
-        )
-        # Bullet multiplies the two bodies' friction coefficients: the hole carries μ, the peg 1.
-        p.changeDynamics(self.peg, -1, lateralFriction=1.0, physicsClientId=c)
 
     # -------------------------------------------------------------------------------------- I/O
     def read_joints(self) -> tuple[np.ndarray, np.ndarray]:
@@ -258,28 +228,12 @@ class AssemblyCell:
         return np.array(self.part_tip_xyz())
 
     def part_tip_xyz(self) -> tuple[float, float, float]:
-        """:meth:`part_tip` as three floats: ``scene.get_tip_pose(...)[0]`` in plain arithmetic (the
+        """:meth:`part_tip` as three floats: ``bodies.get_tip_pose(...)[0]`` in plain arithmetic (the
         part's z axis is the third column of its rotation matrix); this runs every tick."""
-        (px, py, pz), (x, y, z, w) = p.getBasePositionAndOrientation(self.peg, self.client)
+        (px, py, pz), (x, y, z, w) = p.getBasePositionAndOrientation(self.part, self.client)
         inv, c = 1.0 / self.units.length, self.com_from_tip
         ax, ay, az = 2.0 * (x * z + w * y), 2.0 * (y * z - w * x), 1.0 - 2.0 * (x * x + y * y)
         return px * inv - c * ax, py * inv - c * ay, pz * inv - c * az
-
-    def contact_wrench(self, about: np.ndarray) -> tuple[np.ndarray, int, float]:
-        """True contact wrench of the environment on the part about ``about`` (N, Nm), the number
-        of contact points and the deepest reported penetration (m)."""
-        return contact_mod.contact_wrench(
-            self.client, self.peg, self.hole, about, self.units, self.settings.num_sub_steps
-        )
-
-    def geometric_overlap(self, n_samples: int = 240) -> float:
-        """Interpenetration of part and hole from their poses alone (m): the ground truth for a
-        reported contact depth (:func:`stiffrl.sim.contact.peg_hole_overlap_m`; ≈3.5 ms a call)."""
-        tip, quat = scene.get_tip_pose(self.client, self.peg, self.com_from_tip, self.units)
-        axis = np.asarray(p.getMatrixFromQuaternion(quat)).reshape(3, 3)[:, 2]
-        return contact_mod.peg_hole_overlap_m(
-            self.peg_geometry, tip, axis, self.hole_geometry, self.hole_top, n_samples=n_samples
-        )
 
     def mass_matrix(self, q: np.ndarray) -> np.ndarray:
         """Joint-space mass matrix of the arm (kg·m²)."""
@@ -290,7 +244,7 @@ class AssemblyCell:
         tau = self.robot.gravity_torques(q)
         _, tool_rot, jac = self.robot.tool_chain.forward_jacobian(q)
         lever = tool_rot @ self.com_in_tool  # tool origin → part COM
-        weight = np.array([0.0, 0.0, -self.peg_mass * 9.81])
+        weight = np.array([0.0, 0.0, -self.part_mass * 9.81])
         wrench = np.concatenate([weight, np.cross(lever, weight)])
         return tau - jac.T @ wrench
 
@@ -298,12 +252,3 @@ class AssemblyCell:
         """Disconnect the simulator (and the robot's private dynamics client)."""
         self.robot.close()
         world.disconnect(self.client)
-
-
-def make_cell(task: Task) -> AssemblyCell:
-    """The cell for a task's geometry: the peg cell, or the gear cell (:mod:`stiffrl.sim.gear_cell`)."""
-    if isinstance(task.geometry, GearGeometry):
-        from stiffrl.sim.gear_cell import GearCell
-
-        return GearCell(task)
-    return AssemblyCell(task)

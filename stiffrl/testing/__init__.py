@@ -1,0 +1,1 @@
+"""Test equipment shared by the tests and the benchmarks; the product never imports it."""
