@@ -673,7 +673,7 @@ def _print_eval_summary(summary: dict[str, Any], records: list[Any], title: str)
     """The evaluation table: success, mean / median / max of times and peaks, failures by reason."""
     from rich.table import Table
 
-    from stiffrl.experiments.evaluate import metric_rows
+    from stiffrl.analysis import metric_rows
 
     t = Table(title=title)
     t.add_column("metric")
@@ -951,7 +951,7 @@ def plot_actions(
     from rich.table import Table
 
     from stiffrl import plots
-    from stiffrl.experiments.evaluate import FRAMES, REGIONS
+    from stiffrl.analysis import FRAMES, REGIONS
 
     if frame not in FRAMES:
         raise UsageError(f"--frame {frame!r}: use one of {', '.join(FRAMES)}")

@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 from pathlib import Path
-from typing import TYPE_CHECKING
 
 import matplotlib
 
@@ -12,6 +11,8 @@ import matplotlib.pyplot as plt
 import numpy as np
 from matplotlib.ticker import MaxNLocator
 
+from stiffrl import analysis
+from stiffrl.analysis import FRAMES, PHASES, ActionMap, action_map, phase_times, task_of
 from stiffrl.atomic import atomic_target
 from stiffrl.io.results import (
     EpisodeRecord,
@@ -23,9 +24,6 @@ from stiffrl.io.results import (
     read_sweep,
 )
 from stiffrl.io.trainlog import read_trainlog
-
-if TYPE_CHECKING:
-    from stiffrl.experiments.evaluate import ActionMap
 
 #: One column of a two-column paper, inches.
 COLUMN_WIDTH_IN = 3.5
@@ -43,10 +41,8 @@ def _save(fig: plt.Figure, out: Path) -> None:
 def learning_curve(log_path: Path, out: Path, window: int = 20, confidence: float = 0.9) -> None:
     """The paper's reward figure: moving mean return (window episodes) with a confidence band,
     and the training success rate over the same window."""
-    from stiffrl.experiments.train import learning_curve as curve
-
     log = read_trainlog(log_path)
-    ep, mean, lo, hi = curve(log, window=window, confidence=confidence)
+    ep, mean, lo, hi = analysis.learning_curve(log, window=window, confidence=confidence)
     cols = log.episodes()
     success = np.asarray(cols["success"], dtype=float)
     roll = np.array([success[max(0, i - window + 1) : i + 1].mean() for i in range(len(success))])
@@ -151,12 +147,10 @@ def histogram_figure(
 
     Args:
         datasets: ``(label, times, n_episodes)`` with ``times`` from
-            :func:`stiffrl.experiments.evaluate.phase_times` (``total`` and the phases present).
+            :func:`stiffrl.analysis.phase_times` (``total`` and the phases present).
         overlay: all datasets in one panel, coloured by dataset.
         bins: number of bins (default: automatic, at most 40), shared by all panels and phases.
     """
-    from stiffrl.experiments.evaluate import PHASES
-
     everything = np.concatenate([np.asarray(v, float) for _, t, _ in datasets for v in t.values()] or [[]])
     if everything.size:
         lo, hi = 0.0, float(everything.max()) * 1.05 or 1.0
@@ -245,8 +239,6 @@ def time_histograms(
     bins: int | None = None,
 ) -> list[tuple[str, dict[str, list[float]], int]]:
     """Write execution-time histograms of results files; returns what was plotted."""
-    from stiffrl.experiments.evaluate import phase_times
-
     labels = labels or [p.stem for p in paths]
     datasets = []
     for path, label in zip(paths, labels, strict=True):
@@ -330,8 +322,6 @@ def response(path: Path, episode: int, out: Path) -> EpisodeRecord:
         ResultsFileError: not a results file, no such episode, or no traces for it.
         TaskError: the stored task does not validate.
     """
-    from stiffrl.experiments.evaluate import task_of
-
     attrs = read_attrs(path)
     ep = read_episode(path, episode)
     if ep.traces is None or "tip_pos" not in ep.traces or "wrench" not in ep.traces:
@@ -406,8 +396,6 @@ def action_map_plot(path: Path, out: Path, radius_mm: float = 0.5, frame: str = 
         ResultsFileError: not a results file, or no episode with traces.
         TaskError: the stored task does not validate.
     """
-    from stiffrl.experiments.evaluate import FRAMES, action_map, task_of
-
     res = read_results(path, channels=[FRAMES[frame]] if frame in FRAMES else None)
     task = task_of(res.attrs, path)
     try:

@@ -12,6 +12,7 @@ import pytest
 from _synthetic import region_action, synthetic_results, synthetic_sweep
 from typer.testing import CliRunner
 
+from stiffrl import analysis as an
 from stiffrl.cli import app
 from stiffrl.config import load_task
 from stiffrl.experiments import evaluate as ev
@@ -88,7 +89,7 @@ def test_region_counts_on_synthetic_points() -> None:
     x = np.array([-3.0, -3.0, 0.2, 0.5, -2.0, 0.0, 0.5, 0.51])
     y = np.array([3.0, 3.0, 2.0, 1.0, 0.1, 0.0, -0.5, 0.0])
     k = np.array([0, 1, 2, 2, 1, 3, 3, 1])
-    counts = ev.count_regions(x, y, k, ["K1", "K2", "K3", "K4"], radius_mm=0.5)
+    counts = an.count_regions(x, y, k, ["K1", "K2", "K3", "K4"], radius_mm=0.5)
     assert counts == {
         "off on both axes": {"K1": 1, "K2": 1, "K3": 0, "K4": 0},
         "aligned in x only": {"K1": 0, "K2": 0, "K3": 2, "K4": 0},  # |x| = 0.5 is within r
@@ -96,12 +97,12 @@ def test_region_counts_on_synthetic_points() -> None:
         "over the hole": {"K1": 0, "K2": 0, "K3": 0, "K4": 2},
     }
     with pytest.raises(ValueError, match="outside"):
-        ev.count_regions(x, y, k + 1, ["K1", "K2", "K3", "K4"], 0.5)
+        an.count_regions(x, y, k + 1, ["K1", "K2", "K3", "K4"], 0.5)
 
 
 def test_agent_steps_sample_the_state_they_were_chosen_from() -> None:
     tip = np.arange(100, dtype=float)[:, None] * np.ones((1, 3))
-    xy, k = ev.agent_step_samples({"tip_pos": tip}, np.array([0, 1, 2, 3, 0, 1, 2]), ticks_per_action=20)
+    xy, k = an.agent_step_samples({"tip_pos": tip}, np.array([0, 1, 2, 3, 0, 1, 2]), ticks_per_action=20)
     assert xy[:, 0].tolist() == [0, 19, 39, 59, 79, 99]  # the 7th step is beyond the trace
     assert k.tolist() == [0, 1, 2, 3, 0, 1]
 
@@ -109,21 +110,21 @@ def test_agent_steps_sample_the_state_they_were_chosen_from() -> None:
 def test_action_map_of_a_synthetic_file_counts_each_region(tmp_path: Path) -> None:
     res = synthetic_results(tmp_path / "a.h5", n=5)
     task = load_task(TASKS / "peg.yaml")
-    amap = ev.action_map(read_results(tmp_path / "a.h5").episodes, task, radius_mm=0.5)
+    amap = an.action_map(read_results(tmp_path / "a.h5").episodes, task, radius_mm=0.5)
     # the synthetic policy chose by region, so every region holds one stiffness only
-    want = {r: {n: 0 for n in task.stiffness.action_names} for r in ev.REGIONS}
+    want = {r: {n: 0 for n in task.stiffness.action_names} for r in an.REGIONS}
     for ep in res.episodes:
         for r in np.maximum(np.arange(len(ep.actions)) * task.ticks_per_action - 1, 0):
             x, y = ep.traces["tip_pos"][r, :2] * 1e3
-            want[ev.REGIONS[[0, 2, 1, 3][region_action(x, y)]]][f"K{region_action(x, y) + 1}"] += 1
+            want[an.REGIONS[[0, 2, 1, 3][region_action(x, y)]]][f"K{region_action(x, y) + 1}"] += 1
     assert amap.counts == want
     assert amap.k.size == sum(len(ep.actions) for ep in res.episodes)
     assert amap.hole_radius_mm == pytest.approx(10.07 / 2)
-    true = ev.action_map(read_results(tmp_path / "a.h5").episodes, task, radius_mm=0.5, frame="true")
+    true = an.action_map(read_results(tmp_path / "a.h5").episodes, task, radius_mm=0.5, frame="true")
     np.testing.assert_allclose(true.x_mm, amap.x_mm + 0.1)  # part_tip_pos is shifted 0.1 mm in x
     synthetic_results(tmp_path / "n.h5", n=2, traces=False)
     with pytest.raises(ValueError, match="no episode has traces"):
-        ev.action_map(read_results(tmp_path / "n.h5").episodes, task)
+        an.action_map(read_results(tmp_path / "n.h5").episodes, task)
 
 
 # ---------------------------------------------------------------------------------- result files
@@ -405,7 +406,7 @@ def test_plot_commands(tmp_path: Path) -> None:
     assert res.exit_code == 0, res.output
     data = _json(res.output)
     assert data["capture_radius_mm"] == 0.5 and data["episodes"] == 3
-    assert set(data["regions"]) == set(ev.REGIONS)
+    assert set(data["regions"]) == set(an.REGIONS)
     assert sum(sum(c.values()) for c in data["regions"].values()) == data["steps"] == 30 + 33 + 36
     res = runner.invoke(app, ["plot", "actions", str(tmp_path / "a.h5"), "--capture-radius-mm", "1"])
     assert res.exit_code == 0, res.output

@@ -12,8 +12,8 @@ from _synthetic import synthetic_results, synthetic_sweep
 from matplotlib.text import Text
 
 from stiffrl import plots
+from stiffrl.analysis import phase_times
 from stiffrl.config import load_task
-from stiffrl.experiments.evaluate import phase_times
 from stiffrl.io.results import ResultsFileError, read_episode, read_results, read_sweep
 
 TASKS = Path(__file__).resolve().parents[1] / "tasks"

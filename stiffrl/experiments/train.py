@@ -29,7 +29,6 @@ from __future__ import annotations
 
 import contextlib
 import datetime as _dt
-import functools
 import math
 import re
 import tempfile
@@ -751,82 +750,3 @@ def train_seeds(
             exc.partial = [(r, dirs[r.seed]) for r in getattr(exc, "partial", [])]  # type: ignore[attr-defined]
         raise
     return [(r, dirs[r.seed]) for r in runs]
-
-
-# --------------------------------------------------------------------------------------------------
-# learning curve
-# --------------------------------------------------------------------------------------------------
-def _t_two_sided_cdf(t: float, nu: int) -> float:
-    """P(|T| ≤ t) for Student's t with integer ``nu`` (Abramowitz & Stegun 26.7.3–4, exact series)."""
-    theta = math.atan(t / math.sqrt(nu))
-    s, c = math.sin(theta), math.cos(theta)
-    c2 = c * c
-    if nu % 2 == 1:
-        total, term = 0.0, 1.0
-        if nu > 1:
-            total = 1.0
-            for k in range(1, (nu - 1) // 2):
-                term *= (2 * k) / (2 * k + 1) * c2
-                total += term
-        return 2.0 / math.pi * (theta + s * c * total)
-    total, term = 1.0, 1.0
-    for k in range(1, nu // 2):
-        term *= (2 * k - 1) / (2 * k) * c2
-        total += term
-    return s * total
-
-
-@functools.lru_cache(maxsize=256)
-def t_quantile(confidence: float, nu: int) -> float:
-    """Half-width factor of the two-sided ``confidence`` t-interval with ``nu`` degrees of freedom.
-
-    E.g. ``t_quantile(0.9, 19) = 1.729`` (the 95th percentile of t₁₉). Bisection on the exact CDF.
-    """
-    if not 0.0 < confidence < 1.0 or nu < 1:
-        raise ValueError("need 0 < confidence < 1 and nu ≥ 1")
-    lo, hi = 0.0, 1.0
-    while _t_two_sided_cdf(hi, nu) < confidence:
-        hi *= 2.0
-    for _ in range(200):
-        mid = 0.5 * (lo + hi)
-        if _t_two_sided_cdf(mid, nu) < confidence:
-            lo = mid
-        else:
-            hi = mid
-        if hi - lo < 1e-12 * hi:
-            break
-    return 0.5 * (lo + hi)
-
-
-def learning_curve(
-    log: TrainLog | Mapping[str, np.ndarray], window: int = 20, confidence: float = 0.9
-) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
-    """Moving mean of the training return with a Student-t confidence band.
-
-    At episode i the window is the trailing ``min(window, i)`` episodes (fewer at the start). The
-    band is the two-sided ``confidence`` t-interval of that window's mean, mean ± t·s/√n with the
-    sample standard deviation s and n − 1 degrees of freedom; NaN where n < 2. Returns are often
-    bimodal (success vs −1), so read the band as a guide to the noise, not an exact coverage.
-
-    Args:
-        log: a :class:`TrainLog`, or columns with ``episode`` and ``return``.
-        window: episodes in the window (20: the paper-scale ``≈150 episodes`` curve stays readable).
-        confidence: two-sided level of the band (0.9 → 90 %).
-
-    Returns:
-        (episode, moving_mean, lo, hi), each of shape (n_episodes,).
-    """
-    cols = log.episodes() if isinstance(log, TrainLog) else log
-    episode = np.asarray(cols["episode"])
-    r = np.asarray(cols["return"], dtype=float)
-    n = len(r)
-    mean = np.full(n, np.nan)
-    lo = np.full(n, np.nan)
-    hi = np.full(n, np.nan)
-    for i in range(n):
-        x = r[max(0, i - window + 1) : i + 1]
-        mean[i] = x.mean()
-        if len(x) >= 2:
-            half = t_quantile(confidence, len(x) - 1) * x.std(ddof=1) / math.sqrt(len(x))
-            lo[i], hi[i] = mean[i] - half, mean[i] + half
-    return episode, mean, lo, hi

@@ -14,16 +14,15 @@ import torch
 from gymnasium import spaces
 
 from stiffrl.agents.dqn import load_policy
+from stiffrl.analysis import learning_curve, t_quantile
 from stiffrl.config import DQNConfig
 from stiffrl.experiments.train import (
     TrainError,
     eval_episode_seed,
     evaluate_greedy,
-    learning_curve,
     load_checkpoint,
     run_info,
     run_name,
-    t_quantile,
     train,
     train_episode_seed,
 )
