@@ -31,8 +31,6 @@ from pydantic import (
     model_validator,
 )
 
-from stiffrl.control import stiffness as stf
-
 AXES = ("x", "y", "z", "rx", "ry", "rz")
 """Names of the six task-space axes, the row/column order of every 6×6 matrix."""
 
@@ -343,10 +341,10 @@ class Rotation(_Model):
     axis: Literal["x", "y", "z"]
     angle_deg: FiniteFloat
 
-    def matrix(self) -> np.ndarray:
-        """The 3×3 rotation matrix."""
-        fn = {"x": stf.rot_x, "y": stf.rot_y, "z": stf.rot_z}[self.axis]
-        return fn(math.radians(self.angle_deg))
+    @property
+    def angle_rad(self) -> float:
+        """The angle (rad)."""
+        return math.radians(self.angle_deg)
 
 
 class DeriveSpec(_Model):
@@ -430,7 +428,9 @@ class StiffnessSet(_Model):
                 raise ValueError(f"actions names {name!r}, which is not in matrices")
         if len(set(self.action_names)) != len(self.action_names):
             raise ValueError("actions lists a matrix twice")
-        self.resolve()  # raises on a singular matrix or a derivation cycle
+        for name in self.matrices:  # raises on a derivation cycle or a singular matrix
+            if np.linalg.cond(self.written_matrix(name)) > 1e12:
+                raise ValueError(f"matrices.{name}: the matrix is singular")
         return self
 
     @property
@@ -438,48 +438,37 @@ class StiffnessSet(_Model):
         """Matrix name of each action index."""
         return list(self.actions) if self.actions is not None else list(self.matrices)
 
-    def resolve(self) -> dict[str, stf.TimeVaryingStiffness]:
-        """Every matrix as a (possibly time-varying) 6×6 stiffness, SI.
+    def source_of(self, name: str) -> str:
+        """The matrix a derived matrix is rotated from, following ``derive.from`` to a written one.
 
         Raises:
-            ValueError: a singular matrix, a derivation from an unknown matrix, or a cycle.
+            ValueError: a derivation from an unknown matrix, or a cycle.
         """
-        out: dict[str, stf.TimeVaryingStiffness] = {}
-
-        def get(name: str, chain: tuple[str, ...]) -> stf.TimeVaryingStiffness:
-            if name in out:
-                return out[name]
+        chain: tuple[str, ...] = ()
+        while True:
             if name in chain:
                 raise ValueError(f"matrices: derivation cycle {' → '.join((*chain, name))}")
             if name not in self.matrices:
                 raise ValueError(f"matrices.{chain[-1]}.derive.from: no matrix named {name!r}")
             spec = self.matrices[name]
-            if spec.full is not None:
-                k0 = np.asarray(spec.full, dtype=float)
-            elif spec.translational is not None:
-                rot = spec.rotational if spec.rotational is not None else self.rotational_default
-                k0 = stf.stiffness_from_blocks(_block(spec.translational, "t"), _block(rot, "r"))
-            else:
-                assert spec.derive is not None
-                base = get(spec.derive.from_, (*chain, name))
-                k0 = stf.rotate_stiffness(base.base, spec.derive.rotate.matrix())
-            if not np.all(np.isfinite(k0)) or np.linalg.cond(k0) > 1e12:
-                raise ValueError(f"matrices.{name}: the matrix is singular")
-            terms = tuple(
-                (AXES.index(t.row), AXES.index(t.col), t.amplitude, t.omega_rad_s, t.phase_rad)
-                for t in spec.time_varying
-            )
-            out[name] = stf.TimeVaryingStiffness(base=k0, terms=terms)
-            return out[name]
+            if spec.derive is None:
+                return name
+            chain, name = (*chain, name), spec.derive.from_
 
-        for n in self.matrices:
-            get(n, ())
-        return {n: out[n] for n in self.matrices}  # file order, not derivation order
-
-    def action_set(self) -> list[tuple[str, stf.TimeVaryingStiffness]]:
-        """(name, stiffness) per action index."""
-        res = self.resolve()
-        return [(n, res[n]) for n in self.action_names]
+    def written_matrix(self, name: str) -> np.ndarray:
+        """The 6×6 base stiffness of the written matrix ``name`` is derived from (itself if written
+        as ``full`` or in blocks; SI). A derived matrix is a rotation of it, T K Tᵀ, with the same
+        singular values and the same eigenvalues of its symmetric part, which is all the checks of
+        the schema need; :func:`stiffrl.control.stiffness.resolve_stiffness_set` builds the set.
+        """
+        spec = self.matrices[self.source_of(name)]
+        if spec.full is not None:
+            return np.asarray(spec.full, dtype=float)
+        rot = spec.rotational if spec.rotational is not None else self.rotational_default
+        k = np.zeros((6, 6))
+        k[:3, :3] = _block(spec.translational, "translational")
+        k[3:, 3:] = _block(rot, "rotational")
+        return k
 
 
 class TrajectoryConfig(_Model):
@@ -762,12 +751,13 @@ class Task(_Model):
         zeta = self.admittance.damping_ratio
         if zeta is None:
             return self
-        m = self.admittance.mass_matrix
-        resolved = self.stiffness.resolve()
+        matrices = self.stiffness.matrices
         extras = (self.spiral.stiffness, self.position.stiffness if self.position else None)
-        used = [n for n in (*self.stiffness.action_names, *extras) if n in resolved]
-        for name, k in ((n, resolved[n]) for n in dict.fromkeys(used)):
-            k_nom = stf.nominal_stiffness(k)
+        used = [n for n in (*self.stiffness.action_names, *extras) if n in matrices]
+        for name in dict.fromkeys(used):
+            # K0, the time average of a K(t), is what the damping is designed from; a derived
+            # matrix's symmetric part has the eigenvalues of its source's
+            k_nom = self.stiffness.written_matrix(name)
             smallest = float(np.linalg.eigvalsh(0.5 * (k_nom + k_nom.T)).min())
             if not smallest > 0.0:
                 raise ValueError(
@@ -775,10 +765,6 @@ class Task(_Model):
                     f"symmetric part {smallest:.4g}), so admittance.damping_ratio cannot give it a damping "
                     "(D = 2ζ√(MK)); fix the matrix or give admittance.damping explicitly"
                 )
-            try:
-                stf.damping_from_ratio(m, k_nom, zeta)
-            except ValueError as exc:
-                raise ValueError(f"stiffness.matrices.{name}: {exc}") from None
         return self
 
     # ---------------------------------------------------------------- derived quantities (SI)

@@ -11,6 +11,7 @@ from typer.testing import CliRunner
 
 from stiffrl.cli import app
 from stiffrl.config import load_task
+from stiffrl.control.stiffness import action_set
 
 ROOT = Path(__file__).resolve().parents[1]
 TASKS = ROOT / "tasks"
@@ -72,8 +73,8 @@ def test_design_from_spec_writes_a_valid_variant_task(tmp_path: Path) -> None:
     assert data["designed"] == ["K1"]
     task = load_task(out)
     # the designed K1 replaced the derived one and equals it (same recipe, two routes)
-    derived = load_task(TASKS / "peg.yaml").stiffness.action_set()[0][1].base
-    designed = dict(task.stiffness.action_set())["K1"].base
+    derived = action_set(load_task(TASKS / "peg.yaml").stiffness)[0][1].base
+    designed = dict(action_set(task.stiffness))["K1"].base
     np.testing.assert_allclose(designed, derived, atol=1e-6)
 
 

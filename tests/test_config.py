@@ -8,6 +8,7 @@ import numpy as np
 import pytest
 
 from stiffrl.config import TaskError, load_design_spec, load_task
+from stiffrl.control.stiffness import action_set
 
 TASKS = Path(__file__).resolve().parents[1] / "tasks"
 ALL_TASKS = sorted(TASKS.glob("*.yaml"))
@@ -18,7 +19,7 @@ def test_every_shipped_task_validates(path: Path) -> None:
     task = load_task(path)
     assert task.n_actions == len(task.action_names) >= 1
     if task.method == "stiffness":
-        assert task.action_names == [name for name, _ in task.stiffness.action_set()]
+        assert task.action_names == [name for name, _ in action_set(task.stiffness)]
     assert task.ticks_per_action == round(task.agent.period_ms / task.controller.period_ms)
 
 
@@ -28,7 +29,7 @@ def test_peg_task_values() -> None:
     assert t.stiffness.action_names == ["K1", "K2", "K3", "K4"]
     assert t.ticks_per_action == 20
     assert t.controller.kp == (500.0,) * 6
-    ks = dict(t.stiffness.action_set())
+    ks = dict(action_set(t.stiffness))
     k4 = ks["K4"].base
     np.testing.assert_allclose(np.diag(k4), [300, 300, 800, 50, 50, 50])
     # K1 is K2 rotated by -45° about z: equal +x and -y deflection under +f_z.
@@ -38,7 +39,7 @@ def test_peg_task_values() -> None:
 
 def test_printed_k1_variant_keeps_the_paper_matrix() -> None:
     t = load_task(TASKS / "peg-printed-k1.yaml")
-    k1 = dict(t.stiffness.action_set())["K1"].base
+    k1 = dict(action_set(t.stiffness))["K1"].base
     np.testing.assert_allclose(k1[:3, :3], [[525, 194, -194], [194, 662, 137], [-194, 137, 662]])
     d = np.linalg.solve(k1, [0, 0, 1.0, 0, 0, 0])[:3] * 1e3
     np.testing.assert_allclose(d, [0.968, -0.684, 1.936], atol=1e-3)
@@ -51,7 +52,7 @@ def test_gear_task_has_time_varying_k5() -> None:
     assert t.geometry.kind == "gear"
     names = t.stiffness.action_names
     assert names == ["K1", "K2", "K3", "K4", "K5"]
-    k5 = dict(t.stiffness.action_set())["K5"]
+    k5 = dict(action_set(t.stiffness))["K5"]
     assert k5.is_time_varying
     out = np.empty((6, 6))
     k5.at(0.25, out=out)  # sin(2π·0.25) = 1

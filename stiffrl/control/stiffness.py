@@ -22,7 +22,7 @@ import math
 from collections.abc import Iterable, Mapping, Sequence
 from dataclasses import dataclass, field
 from fractions import Fraction
-from typing import NamedTuple
+from typing import TYPE_CHECKING, NamedTuple
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
@@ -34,6 +34,9 @@ from stiffrl.control.linalg import (
     spectral_radius,
     sqrtm_spd,
 )
+
+if TYPE_CHECKING:
+    from stiffrl.config import StiffnessSet
 
 AXES: tuple[str, ...] = ("x", "y", "z", "rx", "ry", "rz")
 AXIS_INDEX: dict[str, int] = {name: i for i, name in enumerate(AXES)}
@@ -590,3 +593,62 @@ def report_to_json_dict(report: StiffnessReport) -> dict[str, object]:
         "discretisation": report.discretisation,
         "warnings": list(report.warnings),
     }
+
+
+# --------------------------------------------------------------------------------------------
+# a task's stiffness set
+
+
+def axis_rotation(axis: str, angle_rad: float) -> NDArray[np.float64]:
+    """The 3×3 rotation by ``angle_rad`` (rad) about the world axis ``axis`` ("x", "y" or "z")."""
+    return {"x": rot_x, "y": rot_y, "z": rot_z}[axis](angle_rad)
+
+
+def resolve_stiffness_set(spec: StiffnessSet) -> dict[str, TimeVaryingStiffness]:
+    """Every matrix of a task's ``stiffness`` section as a (possibly time-varying) 6×6 stiffness, SI.
+
+    ``full`` is taken as written; ``translational`` (+ ``rotational``, default the set's
+    ``rotational_default``) as block-diagonal; ``derive`` as T K Tᵀ of its source
+    (:func:`rotate_stiffness`); ``time_varying`` adds sinusoidal entries. The schema
+    (:class:`stiffrl.config.StiffnessSet`) has already checked names, cycles and singularity.
+
+    Returns:
+        ``{name: K}`` in the file's order.
+
+    Raises:
+        ValueError: a singular matrix, a derivation from an unknown matrix, or a cycle.
+    """
+    out: dict[str, TimeVaryingStiffness] = {}
+
+    def get(name: str, chain: tuple[str, ...]) -> TimeVaryingStiffness:
+        if name in out:
+            return out[name]
+        if name in chain:
+            raise ValueError(f"matrices: derivation cycle {' → '.join((*chain, name))}")
+        if name not in spec.matrices:
+            raise ValueError(f"matrices.{chain[-1]}.derive.from: no matrix named {name!r}")
+        m = spec.matrices[name]
+        if m.derive is not None:
+            base = get(m.derive.from_, (*chain, name))
+            rotation = m.derive.rotate
+            k0 = rotate_stiffness(base.base, axis_rotation(rotation.axis, rotation.angle_rad))
+        else:
+            k0 = spec.written_matrix(name)
+        if not np.all(np.isfinite(k0)) or np.linalg.cond(k0) > 1e12:
+            raise ValueError(f"matrices.{name}: the matrix is singular")
+        terms = tuple(
+            (AXIS_INDEX[t.row], AXIS_INDEX[t.col], t.amplitude, t.omega_rad_s, t.phase_rad)
+            for t in m.time_varying
+        )
+        out[name] = TimeVaryingStiffness(base=k0, terms=terms)
+        return out[name]
+
+    for n in spec.matrices:
+        get(n, ())
+    return {n: out[n] for n in spec.matrices}  # file order, not derivation order
+
+
+def action_set(spec: StiffnessSet) -> list[tuple[str, TimeVaryingStiffness]]:
+    """(name, stiffness) per action index of a task's ``stiffness`` section."""
+    resolved = resolve_stiffness_set(spec)
+    return [(n, resolved[n]) for n in spec.action_names]

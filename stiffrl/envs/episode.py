@@ -39,6 +39,7 @@ from stiffrl.control.kinematics import (
     rotvec_times_floats,
     rotvec_to_matrix,
 )
+from stiffrl.control.stiffness import action_set, resolve_stiffness_set
 from stiffrl.control.trajectory import LinearDescent
 from stiffrl.sim.cells import make_cell
 from stiffrl.sim.sensor import WristSensor
@@ -203,12 +204,12 @@ class Episode:
         if task.method == "position":
             assert task.position is not None
             fixed = task.position.stiffness
-            k_fixed = task.stiffness.resolve()[fixed]
+            k_fixed = resolve_stiffness_set(task.stiffness)[fixed]
             self.actions = [
                 (fixed, k_fixed, v) for v in task.position.velocities(task.agent.period_ms * 1e-3)
             ]
         else:
-            self.actions = [(name, k, (0.0, 0.0, 0.0)) for name, k in task.stiffness.action_set()]
+            self.actions = [(name, k, (0.0, 0.0, 0.0)) for name, k in action_set(task.stiffness)]
         term = task.termination
         self.max_ticks = term.max_steps * self.ticks_per_action
         self.settle_ticks = round(task.trajectory.settle_s / self.dt)

@@ -65,11 +65,11 @@ def design_and_analyse(
     matrices: dict[str, stf.TimeVaryingStiffness | np.ndarray] = {}
     designed: dict[str, np.ndarray] = {}
     if task is not None:
-        matrices.update(task.stiffness.action_set())
+        matrices.update(stf.action_set(task.stiffness))
     if spec_path is not None:
         spec = load_design_spec(spec_path)
         defo, wrench = spec.arrays()
-        rot = spec.rotate.matrix() if spec.rotate is not None else None
+        rot = stf.axis_rotation(spec.rotate.axis, spec.rotate.angle_rad) if spec.rotate is not None else None
         try:
             k = stf.design_stiffness(defo, wrench, rot)
         except ValueError as exc:
