@@ -9,7 +9,8 @@ Phases, each timed over whole 20 ms agent steps of a real episode of the task:
   ``rollout``/``evaluate`` run them, and ``episode_training`` as ``train`` runs them (no contact
   diagnostics).
 
-``physics_share`` is the fraction of the loop's time inside ``stepSimulation`` and
+``physics_share`` is the fraction of the loop's time inside ``stepSimulation`` (the cell's
+:meth:`~stiffrl.sim.cells.base.AssemblyCell.step_physics`, timed on the benchmarked cell alone) and
 ``loop_over_step`` the ratio of the whole loop's cost to bare ``stepSimulation``.
 """
 
@@ -20,38 +21,38 @@ import time
 from typing import Any
 
 import numpy as np
-import pybullet as p
 
 from stiffrl.agents.baselines import OraclePolicy
 from stiffrl.config import Task
 from stiffrl.envs.insertion import InsertionEnv
 from stiffrl.kernels import implementation
+from stiffrl.sim.cells import AssemblyCell
 
 
 class _StepTimer:
-    """Wraps ``pybullet.stepSimulation`` of one client to accumulate its wall time."""
+    """Accumulates the wall time of one cell's physics steps (its ``step_physics``, wrapped on that
+    instance only: other cells, clients and threads run untouched)."""
 
-    def __init__(self) -> None:
+    def __init__(self, cell: AssemblyCell) -> None:
         self.total = 0.0
         self.calls = 0
-        self._orig = p.stepSimulation
+        self._cell = cell
 
     def __enter__(self) -> _StepTimer:
-        orig = self._orig
+        orig = self._cell.step_physics
         clock = time.perf_counter
 
-        def timed(*args: Any, **kwargs: Any) -> Any:
+        def timed() -> None:
             t0 = clock()
-            out = orig(*args, **kwargs)
+            orig()
             self.total += clock() - t0
             self.calls += 1
-            return out
 
-        p.stepSimulation = timed
+        self._cell.step_physics = timed  # type: ignore[method-assign]
         return self
 
     def __exit__(self, *exc: object) -> None:
-        p.stepSimulation = self._orig
+        del self._cell.step_physics  # the class's method again
 
 
 def _phase_of(info: dict[str, Any], capture_m: float) -> str:
@@ -79,7 +80,7 @@ def bench(task: Task, seeds: int = 5, seed: int = 0) -> dict[str, Any]:
     }
     totals = {"wall": 0.0, "physics": 0.0, "ticks": 0}
     try:
-        with _StepTimer() as timer:
+        with _StepTimer(env.episode.cell) as timer:
             episode_rtf = _time_episodes(env, policy, seeds, seed, timer, sim_dt, phases, totals)
             env.episode.diagnostics = False
             training_rtf = _time_episodes(env, policy, seeds, seed, timer, sim_dt)
@@ -153,10 +154,9 @@ def _bare_step_cost(env: InsertionEnv, n: int = 500) -> float:
     """Seconds per bare ``stepSimulation`` of the arm alone (peg and hole removed, no control)."""
     ep = env.episode
     env.reset(seed=0, options={"offset_mm": (-3.0, 3.0)})
-    client = ep.cell.client
-    p.removeBody(ep.cell.part, physicsClientId=client)
-    p.removeBody(ep.cell.fixture, physicsClientId=client)
+    ep.cell.strip_to_arm()
+    step = ep.cell.step_physics
     t0 = time.perf_counter()
     for _ in range(n):
-        p.stepSimulation(physicsClientId=client)
+        step()
     return (time.perf_counter() - t0) / n

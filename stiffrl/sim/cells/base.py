@@ -191,7 +191,18 @@ class AssemblyCell(ABC):
         self.robot.apply_torques(tau)
         assert self.grasp is not None
         self.grasp.apply()
+        self.step_physics()
+
+    def step_physics(self) -> None:
+        """Advance the simulator by one controller period with nothing applied (the bare step that
+        :meth:`step` ends with; ``stiffrl bench`` times this method of one cell)."""
         p.stepSimulation(self.client)
+
+    def strip_to_arm(self) -> None:
+        """Remove the part and the fixture, leaving the arm (``stiffrl bench``'s bare step); the
+        next :meth:`reset` rebuilds them."""
+        for body in (self.part, self.fixture):
+            p.removeBody(body, physicsClientId=self.client)
 
     def set_surface_contact(self, surface: bool) -> None:
         """Use the top-face solver settings (the task's ``physics.surface``) or the full ones from
