@@ -17,7 +17,9 @@ The reference is x_traj + o, where the offset o moves at the velocity of the cur
 (always zero for the paper's method; the conventional method's direction × step / period; any
 velocity a scripted search such as the spiral commands through :class:`ReferenceCommand`).
 
-Nothing here imports pybullet: the simulator is behind the cell (:func:`stiffrl.sim.cells.make_cell`).
+Nothing here imports pybullet: the simulator is behind the cell (:func:`stiffrl.sim.cells.make_cell`),
+imported when an episode is built, so that importing this module (for :class:`ReferenceCommand`, say)
+loads no simulator.
 """
 
 from __future__ import annotations
@@ -41,7 +43,6 @@ from stiffrl.control.kinematics import (
 )
 from stiffrl.control.stiffness import action_set, resolve_stiffness_set
 from stiffrl.control.trajectory import LinearDescent
-from stiffrl.sim.cells import make_cell
 from stiffrl.sim.sensor import WristSensor
 
 #: Failure reasons an episode can end with (``None`` while running or on success).
@@ -197,6 +198,8 @@ class Episode:
         self.task = task
         self.record = record
         self.diagnostics = diagnostics or record
+        from stiffrl.sim.cells import make_cell  # the simulator, loaded when a cell is needed
+
         self.cell = make_cell(task)
         self.dt = task.dt
         self.ticks_per_action = task.ticks_per_action
