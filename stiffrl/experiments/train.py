@@ -34,7 +34,7 @@ import re
 import tempfile
 import time
 from collections.abc import Callable, Mapping, Sequence
-from dataclasses import asdict, dataclass
+from dataclasses import asdict, dataclass, field
 from pathlib import Path
 from typing import Any
 
@@ -286,6 +286,244 @@ def run_info(run_dir: str | Path) -> dict[str, Any]:
 
 
 # --------------------------------------------------------------------------------------------------
+# the pieces of the loop
+# --------------------------------------------------------------------------------------------------
+def _check_arguments(
+    run_dir: Path, episodes: int, seed: int, resume: bool, eval_seeds: Sequence[int] | None, cfg: DQNConfig
+) -> list[int]:
+    """The held-out evaluation seeds, after checking the arguments of :func:`train`."""
+    if episodes < 1:
+        raise TrainError(f"episodes must be ≥ 1, got {episodes}")
+    if seed < 0:
+        raise TrainError(f"seed must be ≥ 0, got {seed}")
+    ckpt_path = run_dir / LATEST
+    if resume and not ckpt_path.is_file():
+        raise TrainError(f"{run_dir}: nothing to resume (no {LATEST})")
+    if not resume and ckpt_path.exists():
+        raise TrainError(f"{run_dir}: already holds a run ({LATEST}); resume it or choose another folder")
+    seeds = (
+        [int(s) for s in eval_seeds]
+        if eval_seeds is not None
+        else [eval_episode_seed(j) for j in range(cfg.eval_episodes)]
+    )
+    if not seeds:
+        raise TrainError("eval_seeds is empty")
+    clash = set(seeds) & {train_episode_seed(seed, i) for i in range(episodes)}
+    if clash:
+        raise TrainError(f"evaluation seed(s) {sorted(clash)[:3]} are also training seeds of this run")
+    return seeds
+
+
+@dataclass
+class _Episode:
+    """One training episode as the log takes it: its row, extra columns, and (if kept) its steps."""
+
+    row: dict[str, Any]
+    extra: dict[str, float]
+    actions: list[int] | None
+    rewards: list[float] | None
+
+
+def _train_episode(
+    env: gym.Env,
+    agent: DQNAgent,
+    reset_seed: int,
+    number: int,
+    clock: _Clock,
+    record_steps: bool,
+    episode_info: Callable[[dict[str, Any]], dict[str, Any]] | None,
+) -> _Episode:
+    """Run training episode ``number`` (1-based): ε-greedy actions, every transition learnt from."""
+    t_ep = time.perf_counter()
+    epsilon = agent.epsilon
+    t0 = time.perf_counter()
+    obs, info = env.reset(seed=reset_seed)
+    clock.env += time.perf_counter() - t0
+    ret, steps, losses = 0.0, 0, []
+    counts = np.zeros(agent.n_actions, dtype=np.int64)
+    actions: list[int] = []
+    rewards: list[float] = []
+    while True:
+        a = agent.act(obs)
+        t0 = time.perf_counter()
+        next_obs, r, term, trunc, info = env.step(a)
+        t1 = time.perf_counter()
+        # terminated, not truncated: a time-limit cut still bootstraps from next_obs.
+        loss = agent.observe(obs, a, float(r), next_obs, bool(term))
+        t2 = time.perf_counter()
+        clock.env += t1 - t0
+        clock.learn += t2 - t1
+        if loss is not None:
+            losses.append(loss)
+        counts[a] += 1
+        ret += float(r)
+        steps += 1
+        if record_steps:
+            actions.append(a)
+            rewards.append(float(r))
+        obs = next_obs
+        if term or trunc:
+            break
+    agent.end_episode()
+    success, t_exec, extra = _outcome(info, episode_info)
+    row = {
+        "episode": number,
+        "return": ret,
+        "success": success,
+        "steps": steps,
+        "execution_time_s": t_exec,
+        "epsilon": epsilon,
+        "mean_loss": float(np.mean(losses)) if losses else math.nan,
+        "action_counts": counts.tolist(),
+        "wall_s": time.perf_counter() - t_ep,
+        "env_steps": agent.env_steps,
+    }
+    return _Episode(row, extra, actions if record_steps else None, rewards if record_steps else None)
+
+
+@dataclass
+class _Run:
+    """A run's state between episodes, and how it is saved, evaluated and resumed.
+
+    ``meta`` is the run's plain metadata; ``best`` the best greedy evaluation so far; ``done`` the
+    training episodes completed (over all sessions).
+    """
+
+    run_dir: Path
+    task_name: str
+    seed: int
+    cfg: DQNConfig
+    episodes: int
+    eval_seeds: list[int]
+    meta: dict[str, Any]
+    agent: DQNAgent
+    log: TrainLog
+    best: EvalResult | None = None
+    clock: _Clock = field(default_factory=lambda: _Clock())
+    done: int = 0
+
+    def resume(self) -> None:
+        """Load ``latest.pt``; refuse it if the task, seed, configuration or seeds differ."""
+        ckpt_path = self.run_dir / LATEST
+        ck = load_checkpoint(ckpt_path)
+        problems = []
+        if ck["task_name"] != self.task_name:
+            problems.append(f"task {ck['task_name']!r} → {self.task_name!r}")
+        if int(ck["seed"]) != self.seed:
+            problems.append(f"seed {ck['seed']} → {self.seed}")
+        diff = config_diff(ck["config"], self.cfg.model_dump(mode="json"))
+        if diff:
+            problems.append(f"dqn config {diff}")
+        if list(ck["eval_seeds"]) != self.eval_seeds:
+            problems.append("evaluation seeds differ")
+        if problems:
+            raise TrainError(f"{self.run_dir}: cannot resume with other settings: {'; '.join(problems)}")
+        try:
+            self.agent.load_state_dict(ck["agent"])
+        except ValueError as exc:
+            raise TrainError(f"{ckpt_path}: {exc}") from None
+        self.log = TrainLog.from_state_dict(ck["log"])
+        self.best = EvalResult(**ck["best"]) if ck["best"] is not None else None
+        self.done = int(ck["episodes_done"])
+        self.clock = _Clock(**ck["timing"])
+        self.meta = {**ck["meta"], **self.meta}
+
+    def due(self, k: int) -> bool:
+        """Is there a greedy evaluation after episode ``k``?"""
+        return k % self.cfg.eval_every_episodes == 0 or k == self.episodes
+
+    def save(self, k: int) -> None:
+        """Write ``latest.pt`` (the state after ``k`` episodes) and ``train.h5``, atomically."""
+        cfg = self.cfg.model_dump(mode="json")
+        best = asdict(self.best) if self.best is not None else None
+        checkpoint = {
+            "format": CHECKPOINT_FORMAT,
+            "version": CHECKPOINT_VERSION,
+            "stiffrl_version": __version__,
+            "task_name": self.task_name,
+            "seed": self.seed,
+            "config": cfg,
+            "episodes_done": k,
+            "episodes_target": self.episodes,
+            "eval_seeds": self.eval_seeds,
+            "meta": self.meta,
+            "agent": self.agent.state_dict(),
+            "log": self.log.state_dict(),
+            "best": best,
+            "timing": asdict(self.clock),
+        }
+        atomic_torch_save(checkpoint, self.run_dir / LATEST)
+        attrs = {
+            "task_name": self.task_name,
+            "seed": self.seed,
+            "config": cfg,
+            "eval_seeds": self.eval_seeds,
+            **{k: v for k, v in self.meta.items() if k not in ("task_name", "seed", "config")},
+        }
+        self.log.write(
+            self.run_dir / LOG,
+            {
+                **attrs,
+                "episodes_target": self.episodes,
+                "best": best if best is not None else "",
+                "wall_s": self.clock.wall,
+                "time_in_env_s": self.clock.env,
+                "time_in_learning_s": self.clock.learn,
+            },
+        )
+
+    def evaluate(
+        self, k: int, greedy: Callable[[DQNAgent, Sequence[int], _Clock], tuple[float, float, float]]
+    ) -> EvalResult:
+        """Evaluate the greedy policy after episode ``k``; a new best goes to ``best.pt``; then save."""
+        rate, mean_ret, mean_t = greedy(self.agent, self.eval_seeds, self.clock)
+        ev = EvalResult(k, rate, mean_ret, mean_t, len(self.eval_seeds))
+        best = self.best
+        if best is None or (ev.success_rate, ev.mean_return) > (best.success_rate, best.mean_return):
+            # best.pt first: if interrupted here, the resumed run re-runs this (identical) evaluation.
+            policy_meta = {**self.meta, "task_name": self.task_name, "seed": self.seed}
+            save_policy(self.run_dir / BEST, self.agent, {**policy_meta, "eval": asdict(ev)})
+            self.best = ev
+        self.log.add_eval(k, rate, mean_ret, mean_t, len(self.eval_seeds))
+        self.save(k)
+        return ev
+
+
+def _greedy_evaluator(
+    evaluator: Callable[[DQNAgent, Sequence[int]], tuple[float, float, float]] | None,
+    eval_env: gym.Env,
+    episode_info: Callable[[dict[str, Any]], dict[str, Any]] | None,
+) -> Callable[[DQNAgent, Sequence[int], _Clock], tuple[float, float, float]]:
+    """``(agent, seeds, clock) → (success rate, mean return, mean time s)``: the given evaluator
+    (its wall time counted as env time), or :func:`evaluate_greedy` on ``eval_env``."""
+
+    def greedy(agent: DQNAgent, seeds: Sequence[int], clock: _Clock) -> tuple[float, float, float]:
+        if evaluator is not None:
+            t0 = time.perf_counter()
+            figures = evaluator(agent, seeds)
+            clock.env += time.perf_counter() - t0
+            return figures
+        return evaluate_greedy(lambda o: agent.act(o, greedy=True), eval_env, seeds, episode_info, clock)
+
+    return greedy
+
+
+def _progress_row(
+    run: _Run, row: dict[str, Any], recent: tuple[list[bool], list[float]], ev: EvalResult | None
+) -> dict[str, Any]:
+    """What ``progress`` gets after an episode (see :func:`train`)."""
+    recent_success, recent_return = recent
+    return {
+        **{k: v for k, v in row.items() if k != "action_counts"},
+        "episodes": run.episodes,
+        "rolling_success": float(np.mean(recent_success)),
+        "rolling_return": float(np.mean(recent_return)),
+        "eval": asdict(ev) if ev is not None else None,
+        "best": asdict(run.best) if run.best is not None else None,
+    }
+
+
+# --------------------------------------------------------------------------------------------------
 # the loop
 # --------------------------------------------------------------------------------------------------
 def train(
@@ -346,25 +584,7 @@ def train(
     # ---------------------------------------------------------------- arguments
     session_start = time.perf_counter()  # wall time counts env creation and checkpoint loading too
     run_dir = Path(run_dir)
-    if episodes < 1:
-        raise TrainError(f"episodes must be ≥ 1, got {episodes}")
-    if seed < 0:
-        raise TrainError(f"seed must be ≥ 0, got {seed}")
-    ckpt_path, best_path, log_path = run_dir / LATEST, run_dir / BEST, run_dir / LOG
-    if resume and not ckpt_path.is_file():
-        raise TrainError(f"{run_dir}: nothing to resume (no {LATEST})")
-    if not resume and ckpt_path.exists():
-        raise TrainError(f"{run_dir}: already holds a run ({LATEST}); resume it or choose another folder")
-    seeds = (
-        [int(s) for s in eval_seeds]
-        if eval_seeds is not None
-        else [eval_episode_seed(j) for j in range(cfg.eval_episodes)]
-    )
-    if not seeds:
-        raise TrainError("eval_seeds is empty")
-    clash = set(seeds) & {train_episode_seed(seed, i) for i in range(episodes)}
-    if clash:
-        raise TrainError(f"evaluation seed(s) {sorted(clash)[:3]} are also training seeds of this run")
+    seeds = _check_arguments(run_dir, episodes, seed, resume, eval_seeds, cfg)
     run_meta = _plain(dict(meta or {}))
 
     # ---------------------------------------------------------------- env
@@ -377,193 +597,54 @@ def train(
         if _spaces(eval_env, "evaluation") != (obs_dim, n_actions):
             raise TrainError("the evaluation env's observation/action sizes differ from the training env's")
 
-        # ------------------------------------------------------------ seeding, agent
+        # ------------------------------------------------------------ seeding, agent, resume
         agent = DQNAgent(obs_dim, n_actions, cfg, seed, device=device)
-        log = TrainLog(n_actions)
-        best: EvalResult | None = None
-        clock = _Clock()
-        done = 0
-
-        # ------------------------------------------------------------ resume
+        run = _Run(run_dir, task_name, seed, cfg, episodes, seeds, run_meta, agent, TrainLog(n_actions))
         if resume:
-            ck = load_checkpoint(ckpt_path)
-            problems = []
-            if ck["task_name"] != task_name:
-                problems.append(f"task {ck['task_name']!r} → {task_name!r}")
-            if int(ck["seed"]) != seed:
-                problems.append(f"seed {ck['seed']} → {seed}")
-            diff = config_diff(ck["config"], cfg.model_dump(mode="json"))
-            if diff:
-                problems.append(f"dqn config {diff}")
-            if list(ck["eval_seeds"]) != seeds:
-                problems.append("evaluation seeds differ")
-            if problems:
-                raise TrainError(f"{run_dir}: cannot resume with other settings: {'; '.join(problems)}")
-            try:
-                agent.load_state_dict(ck["agent"])
-            except ValueError as exc:
-                raise TrainError(f"{ckpt_path}: {exc}") from None
-            log = TrainLog.from_state_dict(ck["log"])
-            best = EvalResult(**ck["best"]) if ck["best"] is not None else None
-            done = int(ck["episodes_done"])
-            clock = _Clock(**ck["timing"])
-            run_meta = {**ck["meta"], **run_meta}
-
-        attrs = {
-            "task_name": task_name,
-            "seed": seed,
-            "config": cfg.model_dump(mode="json"),
-            "eval_seeds": seeds,
-            **{k: v for k, v in run_meta.items() if k not in ("task_name", "seed", "config")},
-        }
-        policy_meta = {**run_meta, "task_name": task_name, "seed": seed}
-
-        def due(k: int) -> bool:
-            return k % cfg.eval_every_episodes == 0 or k == episodes
-
-        def save(k: int) -> None:
-            checkpoint = {
-                "format": CHECKPOINT_FORMAT,
-                "version": CHECKPOINT_VERSION,
-                "stiffrl_version": __version__,
-                "task_name": task_name,
-                "seed": seed,
-                "config": cfg.model_dump(mode="json"),
-                "episodes_done": k,
-                "episodes_target": episodes,
-                "eval_seeds": seeds,
-                "meta": run_meta,
-                "agent": agent.state_dict(),
-                "log": log.state_dict(),
-                "best": asdict(best) if best is not None else None,
-                "timing": asdict(clock),
-            }
-            atomic_torch_save(checkpoint, ckpt_path)
-            log.write(
-                log_path,
-                {
-                    **attrs,
-                    "episodes_target": episodes,
-                    "best": asdict(best) if best is not None else "",
-                    "wall_s": clock.wall,
-                    "time_in_env_s": clock.env,
-                    "time_in_learning_s": clock.learn,
-                },
-            )
-
-        def evaluate(k: int) -> EvalResult:
-            nonlocal best
-            if evaluator is not None:
-                t0 = time.perf_counter()
-                rate, mean_ret, mean_t = evaluator(agent, seeds)
-                clock.env += time.perf_counter() - t0
-            else:
-                rate, mean_ret, mean_t = evaluate_greedy(
-                    lambda o: agent.act(o, greedy=True), eval_env, seeds, episode_info, clock
-                )
-            ev = EvalResult(k, rate, mean_ret, mean_t, len(seeds))
-            if best is None or (ev.success_rate, ev.mean_return) > (best.success_rate, best.mean_return):
-                # best.pt first: if interrupted here, the resumed run re-runs this (identical) evaluation.
-                save_policy(best_path, agent, {**policy_meta, "eval": asdict(ev)})
-                best = ev
-            log.add_eval(k, rate, mean_ret, mean_t, len(seeds))
-            save(k)
-            return ev
+            run.resume()
+        greedy = _greedy_evaluator(evaluator, eval_env, episode_info)
 
         # ------------------------------------------------------------ loop
-        wall_before = clock.wall
+        wall_before = run.clock.wall
         agent.snapshot()
-        snap_done = done
+        snap_done = run.done
         try:
-            evals = log.evals()["episode"]
-            if 0 < done <= episodes and due(done) and (len(evals) == 0 or evals[-1] != done):
-                evaluate(done)  # the previous session was interrupted during this evaluation
-            ep_cols = log.episodes()
+            evals = run.log.evals()["episode"]
+            if 0 < run.done <= episodes and run.due(run.done) and (len(evals) == 0 or evals[-1] != run.done):
+                run.evaluate(run.done, greedy)  # the previous session was interrupted in this evaluation
+            ep_cols = run.log.episodes()
             recent_success = ep_cols["success"][-ROLLING_WINDOW:].tolist()
             recent_return = ep_cols["return"][-ROLLING_WINDOW:].tolist()
-            while done < episodes:
-                # ---------------------------------------------------- one training episode
-                t_ep = time.perf_counter()
-                epsilon = agent.epsilon
-                t0 = time.perf_counter()
-                obs, info = env.reset(seed=train_episode_seed(seed, done))
-                clock.env += time.perf_counter() - t0
-                ret, steps, losses = 0.0, 0, []
-                counts = np.zeros(n_actions, dtype=np.int64)
-                actions: list[int] = []
-                rewards: list[float] = []
-                while True:
-                    a = agent.act(obs)
-                    t0 = time.perf_counter()
-                    next_obs, r, term, trunc, info = env.step(a)
-                    t1 = time.perf_counter()
-                    # terminated, not truncated: a time-limit cut still bootstraps from next_obs.
-                    loss = agent.observe(obs, a, float(r), next_obs, bool(term))
-                    t2 = time.perf_counter()
-                    clock.env += t1 - t0
-                    clock.learn += t2 - t1
-                    if loss is not None:
-                        losses.append(loss)
-                    counts[a] += 1
-                    ret += float(r)
-                    steps += 1
-                    if record_steps:
-                        actions.append(a)
-                        rewards.append(float(r))
-                    obs = next_obs
-                    if term or trunc:
-                        break
-                agent.end_episode()
-                success, t_exec, extra = _outcome(info, episode_info)
-                row = {
-                    "episode": done + 1,
-                    "return": ret,
-                    "success": success,
-                    "steps": steps,
-                    "execution_time_s": t_exec,
-                    "epsilon": epsilon,
-                    "mean_loss": float(np.mean(losses)) if losses else math.nan,
-                    "action_counts": counts.tolist(),
-                    "wall_s": time.perf_counter() - t_ep,
-                    "env_steps": agent.env_steps,
-                }
-                log.add_episode(
-                    row, extra, actions if record_steps else None, rewards if record_steps else None
-                )
-                done += 1
+            while run.done < episodes:
+                ep = _train_episode(
+                    env, agent, train_episode_seed(seed, run.done), run.done + 1, run.clock, record_steps,
+                    episode_info,
+                )  # fmt: skip
+                run.log.add_episode(ep.row, ep.extra, ep.actions, ep.rewards)
+                run.done += 1
                 agent.snapshot()
-                snap_done = done
-                clock.wall = wall_before + time.perf_counter() - session_start
+                snap_done = run.done
+                run.clock.wall = wall_before + time.perf_counter() - session_start
 
-                # ---------------------------------------------------- evaluation, saving
-                ev = evaluate(done) if due(done) else None
-                recent_success = [*recent_success, success][-ROLLING_WINDOW:]
-                recent_return = [*recent_return, ret][-ROLLING_WINDOW:]
+                ev = run.evaluate(run.done, greedy) if run.due(run.done) else None
+                recent_success = [*recent_success, ep.row["success"]][-ROLLING_WINDOW:]
+                recent_return = [*recent_return, ep.row["return"]][-ROLLING_WINDOW:]
                 if progress is not None:
-                    progress(
-                        {
-                            **{k: v for k, v in row.items() if k != "action_counts"},
-                            "episodes": episodes,
-                            "rolling_success": float(np.mean(recent_success)),
-                            "rolling_return": float(np.mean(recent_return)),
-                            "eval": asdict(ev) if ev is not None else None,
-                            "best": asdict(best) if best is not None else None,
-                        }
-                    )
+                    progress(_progress_row(run, ep.row, (recent_success, recent_return), ev))
         except KeyboardInterrupt:
             # Save the state at the end of the last complete episode: the partial one is replayed
             # identically on resume (its reset seed and the agent's RNG state are both restored).
             agent.restore_snapshot()
-            log.truncate(snap_done)
-            clock.wall = wall_before + time.perf_counter() - session_start
-            save(snap_done)
+            run.log.truncate(snap_done)
+            run.clock.wall = wall_before + time.perf_counter() - session_start
+            run.save(snap_done)
             raise
-        clock.wall = wall_before + time.perf_counter() - session_start
+        run.clock.wall = wall_before + time.perf_counter() - session_start
     finally:
         env.close()
         if eval_env is not env:
             eval_env.close()
-    return TrainResult(run_dir, best, done, clock.wall, clock.env, clock.learn)
+    return TrainResult(run_dir, run.best, run.done, run.clock.wall, run.clock.env, run.clock.learn)
 
 
 # --------------------------------------------------------------------------------------------------
