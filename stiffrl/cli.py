@@ -137,6 +137,39 @@ def _note_lost_workers(engine: Backend) -> None:
         )
 
 
+# ------------------------------------------------------------------- a run's metadata, Ctrl-C
+def run_metadata(
+    task: Task, task_path: Path, policy: str, seed: int, engine: Backend, **extra: Any
+) -> dict[str, Any]:
+    """The attributes every results, sweep and study file carries: the stiffrl version, the task
+    (name, file, YAML), the policy, the seed and where the episodes ran; ``extra`` adds to them."""
+    return {
+        "stiffrl_version": __version__,
+        "task_name": task.name,
+        "task_file": str(task_path),
+        "task_yaml": task.to_yaml(),
+        "seed": seed,
+        "policy": policy,
+        "workers": engine.workers,
+        "backend": engine.name,
+        **extra,
+    }
+
+
+@contextlib.contextmanager
+def _exit_130_on_ctrl_c(save: Callable[[KeyboardInterrupt], str | None]) -> Iterator[None]:
+    """Ctrl-C inside the block: ``save(exc)`` keeps what finished (the library attaches it to the
+    exception as ``partial`` where there is any) and returns the line to print; then exit 130
+    (128 + SIGINT) without a traceback."""
+    try:
+        yield
+    except KeyboardInterrupt as exc:
+        line = save(exc)
+        if line:
+            err_console.print(line)
+        raise typer.Exit(code=130) from None
+
+
 def _version(value: bool) -> None:
     if value:
         console.print(f"stiffrl {__version__}")
@@ -279,18 +312,7 @@ def _run_and_save(
     from stiffrl.experiments import rollout as ro
     from stiffrl.io.results import Results, write_results
 
-    attrs = {
-        "kind": kind,
-        "stiffrl_version": __version__,
-        "task_name": task.name,
-        "task_file": str(task_path),
-        "task_yaml": task.to_yaml(),
-        "seed": seed,
-        "policy": policy,
-        "workers": engine.workers,
-        "backend": engine.name,
-        **(extra_attrs or {}),
-    }
+    attrs = run_metadata(task, task_path, policy, seed, engine, kind=kind, **(extra_attrs or {}))
     successes = 0
     with _progress() as bar:
         tid = bar.add_task(kind, total=len(jobs), status="")
@@ -300,14 +322,15 @@ def _run_and_save(
             successes += bool(rec.summary.get("success"))
             bar.update(tid, advance=1, status=f"{successes} ok")
 
-        try:
-            records = ro.run_episodes(task, policy, jobs, workers=engine, record=record, on_result=on_result)
-        except KeyboardInterrupt as exc:
+        def save_partial(exc: KeyboardInterrupt) -> str | None:
             partial = getattr(exc, "partial", [])
-            if out is not None:
-                write_results(out, Results({**attrs, "interrupted": True}, partial), traces=record)
-                err_console.print(f"interrupted: {len(partial)} finished episodes saved to {out}")
-            raise typer.Exit(code=130) from None
+            if out is None:
+                return None
+            write_results(out, Results({**attrs, "interrupted": True}, partial), traces=record)
+            return f"interrupted: {len(partial)} finished episodes saved to {out}"
+
+        with _exit_130_on_ctrl_c(save_partial):
+            records = ro.run_episodes(task, policy, jobs, workers=engine, record=record, on_result=on_result)
     _note_lost_workers(engine)
     if out is not None:
         write_results(out, Results(attrs, records), traces=record)
@@ -548,7 +571,10 @@ def train(
                     f"return(20) {row['rolling_return']:+.2f}{best_s}",
                 )
 
-            try:
+            interrupted = (
+                f"interrupted: checkpoint and log saved in {run_dir}; continue with --resume {run_dir}"
+            )
+            with _exit_130_on_ctrl_c(lambda exc: interrupted):  # train_task saved on its way out
                 result = tr.train_task(
                     t,
                     run_seed,
@@ -562,11 +588,6 @@ def train(
                     if engine.workers > 1 or engine.name != "local"
                     else None,
                 )
-            except KeyboardInterrupt:
-                err_console.print(
-                    f"interrupted: checkpoint and log saved in {run_dir}; continue with --resume {run_dir}"
-                )
-                raise typer.Exit(code=130) from None
     except (tr.TrainError, PolicyFileError, TrainLogError) as exc:
         raise UsageError(str(exc)) from None
     _note_lost_workers(engine)
@@ -604,15 +625,16 @@ def _train_seeds(
             best_s = f", best greedy {best.success_rate:.0%}" if best else ""
             bar.update(tid, advance=1, status=f"seed {run.seed} done{best_s}")
 
-        try:
-            runs = tr.train_seeds(t, seeds, out, episodes, engine, record_steps, device, on_run=on_run)
-        except KeyboardInterrupt as exc:
-            finished = [r.seed for r, _ in getattr(exc, "partial", [])]
-            err_console.print(
-                f"interrupted: seeds {finished or 'none'} finished (their run folders are in {out}); "
+        def finished(exc: KeyboardInterrupt) -> str:
+            seeds_done = [r.seed for r, _ in getattr(exc, "partial", [])]
+            return (
+                f"interrupted: seeds {seeds_done or 'none'} finished (their run folders are in {out}); "
                 "the others were stopped and their folders removed"
             )
-            raise typer.Exit(code=130) from None
+
+        try:
+            with _exit_130_on_ctrl_c(finished):
+                runs = tr.train_seeds(t, seeds, out, episodes, engine, record_steps, device, on_run=on_run)
         except tr.TrainError as exc:
             raise UsageError(str(exc)) from None
     _note_lost_workers(engine)
@@ -804,17 +826,7 @@ def sweep_offsets(
     options = _reset_options(None, tilt_deg)
     plan = ev.SweepPlan(xs, ys, episodes_per_cell, seed, options)
     with backend.make(workers) as engine:
-        attrs = {
-            "stiffrl_version": __version__,
-            "task_name": t.name,
-            "task_file": str(task),
-            "task_yaml": t.to_yaml(),
-            "seed": seed,
-            "policy": policy,
-            "workers": engine.workers,
-            "backend": engine.name,
-            "reset_options": json.dumps(options, sort_keys=True),
-        }
+        attrs = run_metadata(t, task, policy, seed, engine, reset_options=json.dumps(options, sort_keys=True))
         done: list[Any] = []
         if resume and out.exists():
             with _results_errors("--resume"):
@@ -838,17 +850,15 @@ def sweep_offsets(
                 successes += bool(rec.summary.get("success"))
                 bar.update(tid, advance=1, status=f"{successes} ok")
 
-            try:
-                records = ev.run_sweep(t, policy, plan, engine, done=done, save=save, on_result=on_result)
-            except KeyboardInterrupt as exc:
+            def save_partial(exc: KeyboardInterrupt) -> str:
                 partial = getattr(exc, "partial", None)
                 if partial is not None:
                     save(partial)  # the finished cells, written atomically (also if Ctrl-C hit a save)
                 cells = len(plan.complete_cells(partial or []))
-                err_console.print(
-                    f"interrupted: {cells} of {n_cells} cells saved to {out}; continue with --resume"
-                )
-                raise typer.Exit(code=130) from None
+                return f"interrupted: {cells} of {n_cells} cells saved to {out}; continue with --resume"
+
+            with _exit_130_on_ctrl_c(save_partial):
+                records = ev.run_sweep(t, policy, plan, engine, done=done, save=save, on_result=on_result)
     _note_lost_workers(engine)
     save(records)
     sweep = Sweep(attrs, np.array(xs), np.array(ys), episodes_per_cell, records)
@@ -1063,19 +1073,10 @@ def study_sampling(
         except TaskError as exc:
             raise UsageError(f"--periods: {exc}") from None
     engine = backend.make(workers)
-    attrs = {
-        "kind": "sampling",
-        "stiffrl_version": __version__,
-        "task_name": t.name,
-        "task_file": str(task),
-        "task_yaml": t.to_yaml(),
-        "policy": policy,
-        "seed": seed,
-        "episodes": episodes,
-        "workers": engine.workers,
-        "backend": engine.name,
-        "metric_definitions": study_lib.METRIC_DEFINITIONS,
-    }
+    attrs = run_metadata(
+        t, task, policy, seed, engine,
+        kind="sampling", episodes=episodes, metric_definitions=study_lib.METRIC_DEFINITIONS,
+    )  # fmt: skip
 
     def save(study: Any) -> None:
         if out is not None:
@@ -1092,7 +1093,8 @@ def study_sampling(
         def on_result(period: float, rec: Any) -> None:
             bar.update(tid, advance=1, status=f"{period:g} ms")
 
-        try:
+        interrupted = "interrupted" + (f": the finished periods are in {out}" if out else "")
+        with _exit_130_on_ctrl_c(lambda exc: interrupted):  # on_period saved each finished period
             study = study_lib.run_sampling_study(
                 t,
                 period_list,
@@ -1104,9 +1106,6 @@ def study_sampling(
                 on_result=on_result,
                 on_period=save,
             )
-        except KeyboardInterrupt:
-            err_console.print("interrupted" + (f": the finished periods are in {out}" if out else ""))
-            raise typer.Exit(code=130) from None
     if as_json:
         sys.stdout.write(json.dumps(study_lib.study_json(study), indent=1) + "\n")
         return
