@@ -2,16 +2,25 @@
 
 Each kernel transcribes a Python function operation for operation (stiffrl/_kernels.c); equality
 here is exact (``==`` on the floats, not ``approx``), over random inputs that reach every branch.
-The last test runs whole episodes with and without the kernels and compares their 1 kHz traces.
+Then whole episodes run with and without the kernels and their 1 kHz traces are compared, and the
+physics tests run once more on the pure-Python references (``STIFFRL_PURE_PYTHON=1``).
+
+The extension is optional (an install without a C compiler skips it): without it these tests skip,
+except that an install *with* a compiler must have built it.
 """
 
 from __future__ import annotations
 
+import importlib.util
 import json
 import math
 import os
+import shlex
+import shutil
 import subprocess
 import sys
+import sysconfig
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -41,13 +50,31 @@ def _random_chain(seed: int) -> kin.SerialChain:
 #: the product's xArm6 chain (from pybullet_data's URDF) with a 40 mm tool
 XARM6 = chain_from_urdf(_xarm6_si_tree(ToolSpec(tcp_xyz=(0.0, 0.0, 0.04))), TCP_LINK)
 
+ROOT = Path(__file__).resolve().parents[1]
 PURE = os.environ.get("STIFFRL_PURE_PYTHON", "").strip().lower() in ("1", "true", "yes", "on")
-needs_kernels = pytest.mark.skipif(KERNELS is None, reason="compiled kernels not built")
+#: the extension is installed (whether or not STIFFRL_PURE_PYTHON turns it off in this process)
+BUILT = importlib.util.find_spec("stiffrl._kernels") is not None
+needs_kernels = pytest.mark.skipif(
+    KERNELS is None, reason="compiled kernels not built (or turned off by STIFFRL_PURE_PYTHON)"
+)
+needs_built_kernels = pytest.mark.skipif(not BUILT, reason="compiled kernels not built")
+
+
+def _c_compiler() -> str | None:
+    """The C compiler setuptools would build the extension with, if it is on this machine."""
+    cc = sysconfig.get_config_var("CC") or "cc"
+    return shutil.which(shlex.split(cc)[0]) if cc.strip() else None
 
 
 def test_the_kernels_are_built_unless_turned_off() -> None:
-    """The install builds them (the speed target depends on them); STIFFRL_PURE_PYTHON=1 turns them off."""
-    assert implementation() == ("python" if PURE else "c")
+    """The install builds them where it can (the speed target depends on them); STIFFRL_PURE_PYTHON=1
+    turns them off. Only a machine without a C compiler may lack them."""
+    if PURE:
+        assert implementation() == "python"
+        return
+    if not BUILT and _c_compiler() is None:
+        pytest.skip("no C compiler here: the install skipped the optional kernels")
+    assert implementation() == "c", f"a C compiler ({_c_compiler()}) is here but stiffrl._kernels is missing"
 
 
 def _rotations(rng: np.random.Generator, n: int) -> list[np.ndarray]:
@@ -254,7 +281,7 @@ def _episodes(pure: bool) -> dict[str, object]:
     return json.loads(res.stdout.strip().splitlines()[-1])
 
 
-@needs_kernels
+@needs_built_kernels
 @pytest.mark.slow
 def test_whole_episodes_are_bit_identical_with_and_without_the_kernels() -> None:
     """Oracle at 2° tilt (contact, jam risk, the bore) and a random policy: every 1 kHz trace
@@ -264,3 +291,29 @@ def test_whole_episodes_are_bit_identical_with_and_without_the_kernels() -> None
     assert c == py
     # the episodes did something: the oracle inserted, the random policy ran its course
     assert "'success': True" in c["tasks/peg-tilt.yaml:OraclePolicy"][1]
+
+
+#: The physics tests run once more without the kernels: the contact rigs, the gear, the robot, the env.
+PURE_PYTHON_SUBSET = (
+    "tests/test_kernels.py::test_the_kernels_are_built_unless_turned_off",  # it did run pure Python
+    "tests/sim",
+    "tests/envs/test_env.py",
+)
+
+
+@needs_kernels  # without them (or with STIFFRL_PURE_PYTHON=1) the whole suite runs pure Python already
+@pytest.mark.slow
+def test_the_physics_tests_pass_on_the_pure_python_references() -> None:
+    env = {**os.environ, "STIFFRL_PURE_PYTHON": "1"}
+    res = subprocess.run(
+        [sys.executable, "-m", "pytest", "-q", "-p", "no:cacheprovider", *PURE_PYTHON_SUBSET],
+        env=env,
+        cwd=ROOT,
+        capture_output=True,
+        text=True,
+        timeout=1200,
+        check=False,
+    )
+    tail = res.stdout[-3000:] + res.stderr[-2000:]
+    assert res.returncode == 0, tail
+    assert " passed" in res.stdout and " failed" not in res.stdout, tail

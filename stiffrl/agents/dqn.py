@@ -1,4 +1,5 @@
-"""Deep Q-learning (Mnih et al. 2015) as the paper uses it: an MLP, replay, a target network, ε-greedy.
+"""Deep Q-learning (Mnih et al. 2015): an MLP, replay, a target network, ε-greedy — the paper's
+method — with the two options the shipped tasks turn on: Double DQN targets and n-step returns.
 
 Generic over any Gymnasium env with a ``Discrete`` action space and a flat ``Box`` observation.
 The pieces, in the order a reader meets them in :func:`stiffrl.experiments.train.train`:
@@ -8,7 +9,9 @@ The pieces, in the order a reader meets them in :func:`stiffrl.experiments.train
 * :class:`DQNAgent` — online + target networks, Adam, Huber loss, gradient-norm clipping, target
   sync every ``target_sync_steps`` gradient steps, ε ← β·ε per *episode* (the paper's rule, floored
   at ``epsilon_min``), one gradient step every ``train_every_steps`` env steps once more than
-  ``learning_starts`` env steps were taken.
+  ``learning_starts`` env steps were taken; ``double`` (Double DQN, van Hasselt et al. 2016) and
+  ``n_step`` returns from the task's ``dqn`` section (``tasks/peg.yaml`` runs Double DQN with 5-step
+  returns; the defaults, ``double: false`` and ``n_step: 1``, are the paper's plain DQN).
 * The *policy file* (:func:`save_policy`, :func:`load_policy`): the greedy network's tensors plus
   plain metadata, read with ``torch.load(weights_only=True)`` because a policy file is untrusted
   input.
@@ -256,8 +259,10 @@ class ReplayBuffer:
 class DQNAgent:
     """DQN with a target network and ε-greedy exploration decayed per episode.
 
-    The TD target is r + γ (1 − terminated) maxₐ′ Q_target(s′, a′) (plain DQN, as the paper), the
-    loss the Huber (smooth-L1, δ = 1) loss, the optimiser Adam.
+    The TD target over n = ``cfg.n_step`` steps is Σ_{k<n} γᵏ r_k + γⁿ (1 − terminated) V(s_n), with
+    V(s′) = maxₐ′ Q_target(s′, a′) (plain DQN, the paper's; ``n_step: 1``) or, with ``cfg.double``,
+    Q_target(s′, argmaxₐ′ Q(s′, a′)) (Double DQN). ``tasks/peg.yaml`` uses Double DQN with 5-step
+    returns. The loss is the Huber (smooth-L1, δ = 1) loss, the optimiser Adam.
 
     :param obs_dim: length of the flat observation.
     :param n_actions: size of the ``Discrete`` action space.

@@ -76,7 +76,7 @@ class InsertionEnv(gym.Env[np.ndarray, np.int64]):
     each overrides the task's distribution for that episode. Randomness comes
     from ``self.np_random`` only, so the same seed gives the identical trajectory.
 
-    Version history: v0 — first release.
+    Versions: this is ``stiffrl/PegInHole-v0``; what changed in it, and when, is in ``CHANGELOG.md``.
     """
 
     metadata = {"render_modes": []}  # noqa: RUF012 - gymnasium's contract
