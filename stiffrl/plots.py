@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from pathlib import Path
+from pathlib import Path, PurePath
 
 import matplotlib
 
@@ -27,6 +27,17 @@ from stiffrl.io.trainlog import read_trainlog
 
 #: One column of a two-column paper, inches.
 COLUMN_WIDTH_IN = 3.5
+
+
+def policy_label(policy: object) -> str:
+    """How a figure names a policy: a built-in as given (``oracle``, ``fixed:K4``), a policy file by
+    its run folder and name (``peg__1__20261216-101010/best.pt``), never by the absolute path it had
+    on the machine that made the results."""
+    text = str(policy)
+    if "/" not in text and "\\" not in text and not text.endswith(".pt"):
+        return text
+    path = PurePath(text.replace("\\", "/"))
+    return f"{path.parent.name}/{path.name}" if path.parent.name else path.name
 
 
 def _save(fig: plt.Figure, out: Path) -> None:
@@ -122,7 +133,7 @@ def sweep_heatmap_figure(sweep: Sweep) -> plt.Figure:
         ax.set_aspect("equal")
     n = sweep.episodes_per_cell
     ax.set_title(
-        f"{sweep.attrs.get('task_name', '')}: {sweep.attrs.get('policy', '')}, "
+        f"{sweep.attrs.get('task_name', '')}: {policy_label(sweep.attrs.get('policy', ''))}, "
         f"{n} episode{'s' if n != 1 else ''} per cell",
         fontsize=8,
     )
@@ -329,7 +340,8 @@ def response(path: Path, episode: int, out: Path) -> EpisodeRecord:
     names = list(task_of(attrs, path).action_names)
     s = ep.summary
     outcome = "success" if s.get("success") else f"failed: {s.get('failure_reason') or 'unknown'}"
-    title = f"{attrs.get('task_name', '')}, {attrs.get('policy', '')}, episode {episode} ({outcome})"
+    policy = policy_label(attrs.get("policy", ""))
+    title = f"{attrs.get('task_name', '')}, {policy}, episode {episode} ({outcome})"
     _save(response_figure(ep, names, title), out)
     return ep
 
@@ -403,6 +415,7 @@ def action_map_plot(path: Path, out: Path, radius_mm: float = 0.5, frame: str = 
     except ValueError as exc:
         raise ResultsFileError(f"{path}: {exc}") from None
     n = amap.episodes
-    title = f"{res.attrs.get('task_name', '')}, {res.attrs.get('policy', '')}: {n} episode{'s' * (n != 1)}"
+    policy = policy_label(res.attrs.get("policy", ""))
+    title = f"{res.attrs.get('task_name', '')}, {policy}: {n} episode{'s' * (n != 1)}"
     _save(action_map_figure(amap, title), out)
     return amap

@@ -14,7 +14,14 @@ from matplotlib.text import Text
 from stiffrl import plots
 from stiffrl.analysis import phase_times
 from stiffrl.config import load_task
-from stiffrl.io.results import ResultsFileError, read_episode, read_results, read_sweep
+from stiffrl.io.results import (
+    Results,
+    ResultsFileError,
+    read_episode,
+    read_results,
+    read_sweep,
+    write_results,
+)
 
 TASKS = Path(__file__).resolve().parents[1] / "tasks"
 
@@ -145,3 +152,35 @@ def test_action_map_plot(tmp_path: Path) -> None:
     assert total == amap.k.size
     _fonts_at_least(fig, plots.MIN_FONT_PT)
     plt.close(fig)
+
+
+def test_figure_titles_name_the_run_not_the_machine(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
+    """A policy file is named by its run folder and file in every title, never by its absolute path."""
+    assert plots.policy_label("/home/someone/runs/peg__1__20261216-101010/best.pt") == (
+        "peg__1__20261216-101010/best.pt"
+    )
+    assert plots.policy_label("runs/peg__1__20261216-101010/latest.pt") == "peg__1__20261216-101010/latest.pt"
+    assert plots.policy_label("C:\\Users\\someone\\peg__2__x\\best.pt") == "peg__2__x/best.pt"
+    assert plots.policy_label("best.pt") == "best.pt"
+    for builtin in ("oracle", "random", "spiral", "fixed:K4"):
+        assert plots.policy_label(builtin) == builtin
+
+    res = synthetic_results(tmp_path / "r.h5", n=4)
+    policy = str(tmp_path.resolve() / "runs" / "peg__1__20261216-101010" / "best.pt")
+    write_results(tmp_path / "r.h5", Results({**res.attrs, "policy": policy}, res.episodes))
+    titles: list[str] = []
+
+    def keep_title(fig: plt.Figure, out: Path) -> None:
+        texts = [fig._suptitle.get_text()] if fig._suptitle is not None else []
+        titles.extend([*texts, *(ax.get_title() for ax in fig.axes)])
+        plt.close(fig)
+
+    monkeypatch.setattr(plots, "_save", keep_title)
+    plots.response(tmp_path / "r.h5", 1, tmp_path / "r.png")
+    plots.action_map_plot(tmp_path / "r.h5", tmp_path / "a.png")
+    sweep = synthetic_sweep(tmp_path / "s.h5", np.array([[1.0, 0.5]]), [0.0, 1.0], [0.0], n=2)
+    sweep.attrs["policy"] = policy
+    keep_title(plots.sweep_heatmap_figure(sweep), tmp_path / "s.png")
+    joined = " | ".join(titles)
+    assert joined.count("peg__1__20261216-101010/best.pt") == 3, joined
+    assert str(tmp_path.resolve()) not in joined
