@@ -461,29 +461,14 @@ def push_insert(
         cell.settings.time_step_s,
         cell.settings.gravity_m_s2,
     )
-    max_reported = max_geometric = 0.0
-    contact_steps = still = 0
-    contact_time_s = 0.0
-    wrench, penetration = np.zeros(6), 0.0
+    run = _RigRun(cell, geometry_every)
+    still = 0
     last_depth = cell.leading_depth_m()
     settled = False
-    step = 0
-    while step < max_steps:
-        step += 1
+    while run.steps < max_steps:
         servo.apply()
-        t0 = time.perf_counter()
-        p.stepSimulation(physicsClientId=cell.client)
-        elapsed = time.perf_counter() - t0
-        tip, axis = cell.tip()
-        wrench, n_points, penetration = contact_wrench(cell.client, cell.peg_id, cell.hole_id, tip, units)
+        n_points = run.step()
         depth = cell.leading_depth_m()
-        if n_points:
-            contact_steps += 1
-            contact_time_s += elapsed
-            max_reported = max(max_reported, penetration)
-            if contact_steps % geometry_every == 0:
-                overlap = peg_hole_overlap_m(cell.peg, tip, axis, cell.hole, (0.0, 0.0, 0.0), n_samples=360)
-                max_geometric = max(max_geometric, overlap)
         still = still + 1 if (n_points and servo.saturated and abs(depth - last_depth) < 1e-8) else 0
         last_depth = depth
         if depth >= max_depth_m - 1e-6:
@@ -491,18 +476,7 @@ def push_insert(
         if still >= settle_steps:
             settled = True
             break
-    return _finish_rig(
-        cell,
-        hold,
-        max_reported,
-        max_geometric,
-        penetration,
-        wrench,
-        step,
-        contact_steps,
-        contact_time_s,
-        settled,
-    )
+    return run.finish(hold, settled)
 
 
 def drive_insert(
@@ -538,75 +512,72 @@ def drive_insert(
     max_depth_m = cell.hole.depth_m if max_depth_m is None else max_depth_m
     hold = RigidHold(cell.client, cell.peg_id, cell.peg.com_from_tip_m, units, free_axes=[[1.0, 0.0, 0.0]])
     anchor = hold.anchor_tip_m.copy()
-    max_reported = max_geometric = 0.0
-    contact_steps = 0
-    contact_time_s = 0.0
-    wrench, penetration = np.zeros(6), 0.0
+    run = _RigRun(cell, geometry_every)
     stopped_at: int | None = None
-    step = 0
     max_steps = int((max_depth_m + anchor[2]) / (speed_m_s * cell.settings.time_step_s)) + hold_steps + 10
-    for step in range(1, max_steps + 1):
+    while run.steps < max_steps:
         if stopped_at is None:
             anchor[2] -= speed_m_s * cell.settings.time_step_s
             hold.move_to(anchor)
+        run.step()
+        if stopped_at is None and float(np.linalg.norm(run.wrench[:3])) > stop_force_n:
+            stopped_at = run.steps
+        if stopped_at is not None and run.steps - stopped_at >= hold_steps:
+            break
+        if cell.leading_depth_m() >= max_depth_m - 1e-6:
+            break
+    return run.finish(hold, stopped_at is not None)
+
+
+class _RigRun:
+    """The measurement both rigs make at every physics step: the contact wrench on the peg about
+    its tip, the deepest reported and (every ``geometry_every`` contact steps) geometric
+    penetration, and the wall time of the contact steps."""
+
+    def __init__(self, cell: PegInHoleCell, geometry_every: int) -> None:
+        self.cell = cell
+        self.geometry_every = geometry_every
+        self.steps = self.contact_steps = 0
+        self.contact_time_s = 0.0
+        self.max_reported = self.max_geometric = 0.0
+        self.wrench, self.penetration = np.zeros(6), 0.0
+
+    def step(self) -> int:
+        """One ``stepSimulation`` and its measurement; returns the number of contact points."""
+        cell = self.cell
+        self.steps += 1
         t0 = time.perf_counter()
         p.stepSimulation(physicsClientId=cell.client)
         elapsed = time.perf_counter() - t0
         tip, axis = cell.tip()
-        wrench, n_points, penetration = contact_wrench(cell.client, cell.peg_id, cell.hole_id, tip, units)
+        self.wrench, n_points, self.penetration = contact_wrench(
+            cell.client, cell.peg_id, cell.hole_id, tip, cell.settings.units
+        )
         if n_points:
-            contact_steps += 1
-            contact_time_s += elapsed
-            max_reported = max(max_reported, penetration)
-            if contact_steps % geometry_every == 0:
+            self.contact_steps += 1
+            self.contact_time_s += elapsed
+            self.max_reported = max(self.max_reported, self.penetration)
+            if self.contact_steps % self.geometry_every == 0:
                 overlap = peg_hole_overlap_m(cell.peg, tip, axis, cell.hole, (0.0, 0.0, 0.0), n_samples=360)
-                max_geometric = max(max_geometric, overlap)
-        if stopped_at is None and float(np.linalg.norm(wrench[:3])) > stop_force_n:
-            stopped_at = step
-        if stopped_at is not None and step - stopped_at >= hold_steps:
-            break
-        if cell.leading_depth_m() >= max_depth_m - 1e-6:
-            break
-    return _finish_rig(
-        cell,
-        hold,
-        max_reported,
-        max_geometric,
-        penetration,
-        wrench,
-        step,
-        contact_steps,
-        contact_time_s,
-        stopped_at is not None,
-    )
+                self.max_geometric = max(self.max_geometric, overlap)
+        return n_points
 
-
-def _finish_rig(
-    cell: PegInHoleCell,
-    hold: RigidHold,
-    max_reported: float,
-    max_geometric: float,
-    penetration: float,
-    wrench: np.ndarray,
-    step: int,
-    contact_steps: int,
-    contact_time_s: float,
-    settled: bool,
-) -> InsertionResult:
-    """Release the rig and package a run of :func:`push_insert` or :func:`drive_insert`."""
-    tip, axis = cell.tip()
-    final_geometric = peg_hole_overlap_m(cell.peg, tip, axis, cell.hole, (0.0, 0.0, 0.0))
-    hold.remove()
-    return InsertionResult(
-        depth_m=cell.leading_depth_m(),
-        max_reported_penetration_m=max_reported,
-        max_geometric_penetration_m=max(max_geometric, final_geometric),
-        final_reported_penetration_m=penetration,
-        final_geometric_penetration_m=final_geometric,
-        final_wrench=wrench,
-        steps=step,
-        contact_steps=contact_steps,
-        us_per_contact_step=1e6 * contact_time_s / max(1, contact_steps),
-        final_tilt_rad=math.acos(min(1.0, float(axis[2]))),
-        settled=settled,
-    )
+    def finish(self, hold: RigidHold, settled: bool) -> InsertionResult:
+        """Release the rig and package the run of :func:`push_insert` or :func:`drive_insert`."""
+        cell = self.cell
+        tip, axis = cell.tip()
+        final_geometric = peg_hole_overlap_m(cell.peg, tip, axis, cell.hole, (0.0, 0.0, 0.0))
+        hold.remove()
+        return InsertionResult(
+            depth_m=cell.leading_depth_m(),
+            max_reported_penetration_m=self.max_reported,
+            max_geometric_penetration_m=max(self.max_geometric, final_geometric),
+            final_reported_penetration_m=self.penetration,
+            final_geometric_penetration_m=final_geometric,
+            final_wrench=self.wrench,
+            steps=self.steps,
+            contact_steps=self.contact_steps,
+            us_per_contact_step=1e6 * self.contact_time_s / max(1, self.contact_steps),
+            final_tilt_rad=math.acos(min(1.0, float(axis[2]))),
+            settled=settled,
+        )
