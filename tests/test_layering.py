@@ -26,7 +26,7 @@ def test_import_contracts_are_kept() -> None:
     res = _lint_imports()
     assert res.returncode == 0, res.stdout + res.stderr
     assert "0 broken" in res.stdout
-    assert "6 kept" in res.stdout  # every contract of pyproject.toml was checked
+    assert "7 kept" in res.stdout  # every contract of pyproject.toml was checked
 
 
 def test_a_broken_contract_fails(tmp_path: Path) -> None:
