@@ -227,7 +227,7 @@ class Episode:
         self._lateral_limit = term.lateral_limit_mm * 1e-3
         self._surface_radius = self.cell.surface_radius_m(SURFACE_MARGIN_M)
         #: gear tasks: the depth that ends the insertion (the tooth face); the alignment follows
-        self.insert_depth_m: float | None = getattr(self.cell, "insert_depth_m", None)
+        self.insert_depth_m: float | None = self.cell.insert_depth_m
         self._tv_from_selection = task.stiffness.time_varying_clock == "selection"
         self._pen_every_tick = task.diagnostics.penetration_check == "every_tick"
         self._contact_on_mean = task.termination.contact_signal == "mean"

@@ -70,6 +70,12 @@ class AssemblyCell(ABC):
     #: The depth (m, below the hole top) that ends the insertion phase, where it differs from the
     #: success depth (the gear: its tooth face); ``None`` for a part with one phase in the bore.
     insert_depth_m: float | None = None
+    # set by the part type's _init_part:
+    part_mass: float  #: the held part's mass (kg)
+    part_inertia: tuple[float, float, float]  #: its principal inertia about the COM (kg·m², z: axis)
+    com_from_tip: float  #: its COM's distance from the tip along its axis (m)
+    nominal_hole_top: np.ndarray  #: where the task puts the hole top (m, world)
+    depth_limit_m: float  #: below this depth of the tip the part is "outside" (m)
 
     def __init__(self, task: Task) -> None:
         self.task = task
