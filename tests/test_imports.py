@@ -7,6 +7,8 @@ import subprocess
 import sys
 from pathlib import Path
 
+import pytest
+
 ROOT = Path(__file__).resolve().parents[1]
 
 
@@ -37,13 +39,10 @@ def test_validate_and_design_stiffness_never_import_pybullet() -> None:
 
 def test_importing_the_simulator_prints_nothing() -> None:
     """pybullet's C extension prints its build time when imported; stiffrl's import swallows it."""
+    bare = _python("import pybullet")
+    if "pybullet build time" not in bare.stdout + bare.stderr:
+        pytest.skip("this pybullet prints no banner: nothing to swallow")
     res = _python("import stiffrl.sim.cells, sys; assert 'pybullet' in sys.modules")
     assert res.returncode == 0, res.stderr
     assert res.stdout == ""
     assert res.stderr == ""
-
-
-def test_bare_pybullet_import_does_print_its_banner() -> None:
-    """The premise of the test above: without stiffrl's quiet import the banner appears."""
-    res = _python("import pybullet")
-    assert "pybullet build time" in res.stdout + res.stderr
