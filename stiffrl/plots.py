@@ -2,8 +2,7 @@
 
 from __future__ import annotations
 
-from pathlib import Path
-from typing import TYPE_CHECKING
+from pathlib import Path, PurePath
 
 import matplotlib
 
@@ -12,6 +11,8 @@ import matplotlib.pyplot as plt
 import numpy as np
 from matplotlib.ticker import MaxNLocator
 
+from stiffrl import analysis
+from stiffrl.analysis import FRAMES, PHASES, ActionMap, action_map, phase_times, task_of
 from stiffrl.atomic import atomic_target
 from stiffrl.io.results import (
     EpisodeRecord,
@@ -24,11 +25,19 @@ from stiffrl.io.results import (
 )
 from stiffrl.io.trainlog import read_trainlog
 
-if TYPE_CHECKING:
-    from stiffrl.experiments.evaluate import ActionMap
-
 #: One column of a two-column paper, inches.
 COLUMN_WIDTH_IN = 3.5
+
+
+def policy_label(policy: object) -> str:
+    """How a figure names a policy: a built-in as given (``oracle``, ``fixed:K4``), a policy file by
+    its run folder and name (``peg__1__20261216-101010/best.pt``), never by the absolute path it had
+    on the machine that made the results."""
+    text = str(policy)
+    if "/" not in text and "\\" not in text and not text.endswith(".pt"):
+        return text
+    path = PurePath(text.replace("\\", "/"))
+    return f"{path.parent.name}/{path.name}" if path.parent.name else path.name
 
 
 def _save(fig: plt.Figure, out: Path) -> None:
@@ -43,10 +52,8 @@ def _save(fig: plt.Figure, out: Path) -> None:
 def learning_curve(log_path: Path, out: Path, window: int = 20, confidence: float = 0.9) -> None:
     """The paper's reward figure: moving mean return (window episodes) with a confidence band,
     and the training success rate over the same window."""
-    from stiffrl.experiments.train import learning_curve as curve
-
     log = read_trainlog(log_path)
-    ep, mean, lo, hi = curve(log, window=window, confidence=confidence)
+    ep, mean, lo, hi = analysis.learning_curve(log, window=window, confidence=confidence)
     cols = log.episodes()
     success = np.asarray(cols["success"], dtype=float)
     roll = np.array([success[max(0, i - window + 1) : i + 1].mean() for i in range(len(success))])
@@ -126,7 +133,7 @@ def sweep_heatmap_figure(sweep: Sweep) -> plt.Figure:
         ax.set_aspect("equal")
     n = sweep.episodes_per_cell
     ax.set_title(
-        f"{sweep.attrs.get('task_name', '')}: {sweep.attrs.get('policy', '')}, "
+        f"{sweep.attrs.get('task_name', '')}: {policy_label(sweep.attrs.get('policy', ''))}, "
         f"{n} episode{'s' if n != 1 else ''} per cell",
         fontsize=8,
     )
@@ -151,12 +158,10 @@ def histogram_figure(
 
     Args:
         datasets: ``(label, times, n_episodes)`` with ``times`` from
-            :func:`stiffrl.experiments.evaluate.phase_times` (``total`` and the phases present).
+            :func:`stiffrl.analysis.phase_times` (``total`` and the phases present).
         overlay: all datasets in one panel, coloured by dataset.
         bins: number of bins (default: automatic, at most 40), shared by all panels and phases.
     """
-    from stiffrl.experiments.evaluate import PHASES
-
     everything = np.concatenate([np.asarray(v, float) for _, t, _ in datasets for v in t.values()] or [[]])
     if everything.size:
         lo, hi = 0.0, float(everything.max()) * 1.05 or 1.0
@@ -245,8 +250,6 @@ def time_histograms(
     bins: int | None = None,
 ) -> list[tuple[str, dict[str, list[float]], int]]:
     """Write execution-time histograms of results files; returns what was plotted."""
-    from stiffrl.experiments.evaluate import phase_times
-
     labels = labels or [p.stem for p in paths]
     datasets = []
     for path, label in zip(paths, labels, strict=True):
@@ -330,8 +333,6 @@ def response(path: Path, episode: int, out: Path) -> EpisodeRecord:
         ResultsFileError: not a results file, no such episode, or no traces for it.
         TaskError: the stored task does not validate.
     """
-    from stiffrl.experiments.evaluate import task_of
-
     attrs = read_attrs(path)
     ep = read_episode(path, episode)
     if ep.traces is None or "tip_pos" not in ep.traces or "wrench" not in ep.traces:
@@ -339,7 +340,8 @@ def response(path: Path, episode: int, out: Path) -> EpisodeRecord:
     names = list(task_of(attrs, path).action_names)
     s = ep.summary
     outcome = "success" if s.get("success") else f"failed: {s.get('failure_reason') or 'unknown'}"
-    title = f"{attrs.get('task_name', '')}, {attrs.get('policy', '')}, episode {episode} ({outcome})"
+    policy = policy_label(attrs.get("policy", ""))
+    title = f"{attrs.get('task_name', '')}, {policy}, episode {episode} ({outcome})"
     _save(response_figure(ep, names, title), out)
     return ep
 
@@ -406,8 +408,6 @@ def action_map_plot(path: Path, out: Path, radius_mm: float = 0.5, frame: str = 
         ResultsFileError: not a results file, or no episode with traces.
         TaskError: the stored task does not validate.
     """
-    from stiffrl.experiments.evaluate import FRAMES, action_map, task_of
-
     res = read_results(path, channels=[FRAMES[frame]] if frame in FRAMES else None)
     task = task_of(res.attrs, path)
     try:
@@ -415,6 +415,7 @@ def action_map_plot(path: Path, out: Path, radius_mm: float = 0.5, frame: str = 
     except ValueError as exc:
         raise ResultsFileError(f"{path}: {exc}") from None
     n = amap.episodes
-    title = f"{res.attrs.get('task_name', '')}, {res.attrs.get('policy', '')}: {n} episode{'s' * (n != 1)}"
+    policy = policy_label(res.attrs.get("policy", ""))
+    title = f"{res.attrs.get('task_name', '')}, {policy}: {n} episode{'s' * (n != 1)}"
     _save(action_map_figure(amap, title), out)
     return amap

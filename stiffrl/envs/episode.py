@@ -17,7 +17,9 @@ The reference is x_traj + o, where the offset o moves at the velocity of the cur
 (always zero for the paper's method; the conventional method's direction × step / period; any
 velocity a scripted search such as the spiral commands through :class:`ReferenceCommand`).
 
-Nothing here imports pybullet: the simulator is behind the cell (:func:`stiffrl.sim.cell.make_cell`).
+Nothing here imports pybullet: the simulator is behind the cell (:func:`stiffrl.sim.cells.make_cell`),
+imported when an episode is built, so that importing this module (for :class:`ReferenceCommand`, say)
+loads no simulator.
 """
 
 from __future__ import annotations
@@ -39,8 +41,8 @@ from stiffrl.control.kinematics import (
     rotvec_times_floats,
     rotvec_to_matrix,
 )
+from stiffrl.control.stiffness import action_set, resolve_stiffness_set
 from stiffrl.control.trajectory import LinearDescent
-from stiffrl.sim.cell import make_cell
 from stiffrl.sim.sensor import WristSensor
 
 #: Failure reasons an episode can end with (``None`` while running or on success).
@@ -196,6 +198,8 @@ class Episode:
         self.task = task
         self.record = record
         self.diagnostics = diagnostics or record
+        from stiffrl.sim.cells import make_cell  # the simulator, loaded when a cell is needed
+
         self.cell = make_cell(task)
         self.dt = task.dt
         self.ticks_per_action = task.ticks_per_action
@@ -203,12 +207,12 @@ class Episode:
         if task.method == "position":
             assert task.position is not None
             fixed = task.position.stiffness
-            k_fixed = task.stiffness.resolve()[fixed]
+            k_fixed = resolve_stiffness_set(task.stiffness)[fixed]
             self.actions = [
                 (fixed, k_fixed, v) for v in task.position.velocities(task.agent.period_ms * 1e-3)
             ]
         else:
-            self.actions = [(name, k, (0.0, 0.0, 0.0)) for name, k in task.stiffness.action_set()]
+            self.actions = [(name, k, (0.0, 0.0, 0.0)) for name, k in action_set(task.stiffness)]
         term = task.termination
         self.max_ticks = term.max_steps * self.ticks_per_action
         self.settle_ticks = round(task.trajectory.settle_s / self.dt)
@@ -223,7 +227,7 @@ class Episode:
         self._lateral_limit = term.lateral_limit_mm * 1e-3
         self._surface_radius = self.cell.surface_radius_m(SURFACE_MARGIN_M)
         #: gear tasks: the depth that ends the insertion (the tooth face); the alignment follows
-        self.insert_depth_m: float | None = getattr(self.cell, "insert_depth_m", None)
+        self.insert_depth_m: float | None = self.cell.insert_depth_m
         self._tv_from_selection = task.stiffness.time_varying_clock == "selection"
         self._pen_every_tick = task.diagnostics.penetration_check == "every_tick"
         self._contact_on_mean = task.termination.contact_signal == "mean"

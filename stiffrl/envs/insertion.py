@@ -82,6 +82,8 @@ class InsertionEnv(gym.Env[np.ndarray, np.int64]):
     **Rendering**: ``render_mode="rgb_array"`` makes :meth:`render` return an H×W×3 uint8 picture of
     the cell (pybullet's headless TinyRenderer, looking at the believed hole; ``camera`` sets the
     view); ``render_fps`` is one frame per agent step. Rendering never changes the episode.
+
+    Versions: this is ``stiffrl/PegInHole-v0``; what changed in it, and when, is in ``CHANGELOG.md``.
     """
 
     metadata = {"render_modes": ["rgb_array"], "render_fps": 50}  # noqa: RUF012 - gymnasium's contract
@@ -136,7 +138,7 @@ class InsertionEnv(gym.Env[np.ndarray, np.int64]):
         if self.render_mode is None:
             return None
         cell = self.episode.cell
-        part = cell.grasp.part if getattr(cell, "grasp", None) is not None else None
+        part = cell.part if cell.part >= 0 else None
         return render_rgb(cell.client, cell.units, self._look_at(), self.camera, part_body=part)
 
     def close(self) -> None:

@@ -1,7 +1,8 @@
 """Headless pictures of the cell: pybullet's TinyRenderer (CPU, no display, no OpenGL).
 
 Rendering reads the world and never steps or changes it, so an episode filmed is the same episode
-unfilmed (``tests/envs/test_render.py`` checks the trace hashes).
+unfilmed (``tests/envs/test_render.py`` checks it). pybullet is loaded when a frame is first drawn,
+so importing :class:`CameraSpec` costs nothing.
 """
 
 from __future__ import annotations
@@ -9,7 +10,6 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
-import pybullet as p
 
 from stiffrl.sim.units import Units
 
@@ -48,6 +48,8 @@ PART_RGBA = (0.95, 0.55, 0.15, 1.0)
 
 def _paint(client: int, part_body: int | None) -> None:
     """Colour the bodies by role (visual only: the world is rebuilt bare at every reset)."""
+    from stiffrl.sim._bullet import p
+
     for i in range(p.getNumBodies(physicsClientId=client)):
         body = p.getBodyUniqueId(i, physicsClientId=client)
         rgba = ROBOT_RGBA if i == 0 else PART_RGBA if body == part_body else FIXTURE_RGBA
@@ -67,6 +69,8 @@ def render_rgb(
         spec: the camera.
         part_body: the held part's body (drawn orange; the robot grey, the fixture blue).
     """
+    from stiffrl.sim._bullet import p
+
     _paint(client, part_body)
     s = units.length
     view = p.computeViewMatrixFromYawPitchRoll(
