@@ -11,6 +11,7 @@ import functools
 import inspect
 import json
 import sys
+import time
 from collections.abc import Callable, Iterator
 from dataclasses import dataclass
 from pathlib import Path
@@ -701,7 +702,9 @@ def _print_eval_summary(summary: dict[str, Any], records: list[Any], title: str)
 PolicyOpt = Annotated[
     str | None,
     typer.Option(
-        "--policy", help="Required: oracle, random, spiral, fixed:NAME, or a policy file (RUN_DIR/best.pt)."
+        "--policy",
+        help="Required: oracle, random, spiral, fixed:NAME, a policy file (RUN_DIR/best.pt) or tcp://HOST:PORT "
+        "(a stiffrl serve server).",
     ),
 ]
 WorkersOpt = Annotated[
@@ -1113,6 +1116,98 @@ def study_sampling(
     _print_study(study, f"{t.name}: sampling study, {policy}, {episodes} episodes per period, seed {seed}")
     if out is not None:
         console.print(f"wrote {out}")
+
+
+# ------------------------------------------------------------------------------ deployment (docs/bundle.md)
+@contextlib.contextmanager
+def _deploy_errors() -> Iterator[None]:
+    """A bad bundle, token file or address (stiffrl.deploy's one-line errors) → exit 2."""
+    from stiffrl.deploy.bundle import BundleError
+    from stiffrl.deploy.server import ServeError
+
+    try:
+        yield
+    except (BundleError, ServeError) as exc:
+        raise UsageError(str(exc)) from None
+
+
+@app.command("export")
+@user_errors
+def export_cmd(
+    policy: Annotated[Path, typer.Argument(help="A policy file (RUN_DIR/best.pt).", show_default=False)],
+    out: Annotated[Path, typer.Option(help="Bundle folder to write (atomically).")] = Path("policy-bundle"),
+    task: Annotated[
+        Path | None, typer.Option(help="Task file (default: the one stored in the policy file).")
+    ] = None,
+    force: Annotated[bool, typer.Option(help="Replace an existing --out.")] = False,
+    as_json: Annotated[bool, typer.Option("--json", help="Print the report as JSON.")] = False,
+) -> None:
+    """Export a policy as a bundle a controller runs without stiffrl: ONNX network + manifest.
+
+    The ONNX network is checked against torch at export (≥ 10,000 states: identical greedy actions,
+    Q within 1e-5); nothing is written if it fails.
+    """
+    from dataclasses import asdict
+
+    from stiffrl.deploy.export import export_bundle
+
+    t = load_task(task) if task is not None else None
+    with _deploy_errors():
+        rep = export_bundle(policy, out, task=t, force=force)
+    if as_json:
+        sys.stdout.write(json.dumps({**asdict(rep), "out": str(rep.out)}, indent=1) + "\n")
+        return
+    console.print(
+        f"check: {rep.states_checked} states ({rep.states_recorded} recorded in training, "
+        f"{rep.states_drawn} drawn about them; {rep.single_state_checked} also one at a time): "
+        f"greedy actions {'identical' if rep.actions_equal else 'DIFFER'}, max |ΔQ| "
+        f"{rep.max_abs_q_diff:.2g} (onnxruntime {rep.onnxruntime_version} vs torch)",
+        markup=False,
+    )
+    console.print(f"wrote {rep.out} (task {rep.task_name}, {rep.n_actions} actions)", markup=False)
+
+
+@app.command("serve")
+@user_errors
+def serve_cmd(
+    bundle: Annotated[Path, typer.Argument(help="A policy bundle folder (stiffrl export).", show_default=False)],
+    host: Annotated[str, typer.Option(help="Address to listen on; not loopback needs --token-file.")] = "127.0.0.1",
+    port: Annotated[int, typer.Option(min=0, max=65535, help="TCP port (0: any free one).")] = 7000,
+    token_file: Annotated[
+        Path | None, typer.Option("--token-file", help="File holding the shared token clients must send.")
+    ] = None,
+    max_connections: Annotated[int, typer.Option(min=1, help="Connections served at once.")] = 128,
+    frame_timeout_s: Annotated[
+        float, typer.Option(min=0.001, help="A frame must complete this long after its first byte, s.")
+    ] = 2.0,
+    idle_timeout_s: Annotated[float, typer.Option(min=0.001, help="Close a connection idle this long, s.")] = 300.0,
+) -> None:
+    """Serve a bundle's policy over TCP (docs/protocol.md); one log line per connection. Ctrl-C stops."""
+    from stiffrl.deploy import bundle as bl
+    from stiffrl.deploy import server as sv
+
+    def log(line: str) -> None:
+        err_console.print(f"{time.strftime('%H:%M:%S')} {line}", markup=False, highlight=False, soft_wrap=True)
+
+    with _deploy_errors():
+        b = bl.load_bundle(bundle)
+        engine = bl.OnnxPolicy(b)
+        check = bl.check_against_recorded(b, engine)
+        token = sv.read_token_file(token_file) if token_file is not None else None
+        cfg = sv.ServerConfig(host, port, token, max_connections, frame_timeout_s, 5.0, idle_timeout_s)
+        server = sv.PolicyServer(b, engine, cfg, log=log)
+        bound = server.start()
+    log(
+        f"serving {bundle} (task {b.manifest['task']['name']}, {len(b.actions)} actions; onnxruntime "
+        f"re-check on {check['states']} states: max |ΔQ| {check['max_abs_q_diff']:.2g}) on "
+        f"{bound[0]}:{bound[1]}" + (" with a token" if token else "")
+    )
+    try:
+        server.wait()
+    except KeyboardInterrupt:
+        log("stopping")
+    finally:
+        server.stop()
 
 
 if __name__ == "__main__":  # pragma: no cover

@@ -689,6 +689,42 @@ class DiagnosticsConfig(_Model):
     )
 
 
+class DeployConfig(_Model):
+    """The controller in the loop (``--policy tcp://HOST:PORT``): its watchdog on the policy server.
+
+    Every agent step the simulated controller sends the state and waits at most
+    ``reply_deadline_ms`` of wall-clock time for the reply (the simulation is paused meanwhile, so
+    only the network and the server count). A late reply or a lost connection is a watchdog event:
+    the episode records it and applies ``on_late_reply`` / ``on_lost_connection``.
+    """
+
+    safe_action: str = Field(
+        "K4",
+        description=(
+            "the action the watchdog switches to (assumption: K4, the paper's insertion matrix, stiff "
+            "laterally and compliant along z; the paper's cell has no watchdog)"
+        ),
+    )
+    reply_deadline_ms: PositiveFloat | None = Field(
+        None,
+        description=(
+            "wall-clock budget from sending a request to its reply, ms; null = agent.period_ms, the "
+            "paper's 20 ms NN-computer budget (assumption: the paper gives the period, not a deadline)"
+        ),
+    )
+    on_late_reply: Literal["keep_last", "safe"] = Field(
+        "keep_last",
+        description="a reply later than the deadline: keep the last K (assumption), or switch to safe_action",
+    )
+    on_lost_connection: Literal["keep_last", "safe"] = Field(
+        "safe",
+        description="the server gone: switch to safe_action for the rest of the step (assumption), or keep K",
+    )
+    reconnect: bool = Field(
+        True, description="after a lost connection, try to reconnect (once per agent step) (assumption)"
+    )
+
+
 class Task(_Model):
     """A whole task: geometry, scene, control, action set, episode and learning settings."""
 
@@ -712,6 +748,7 @@ class Task(_Model):
     dqn: DQNConfig = DQNConfig()
     oracle: OracleConfig = OracleConfig()
     diagnostics: DiagnosticsConfig = DiagnosticsConfig()
+    deploy: DeployConfig = DeployConfig()
     method: Literal["stiffness", "position"] = Field(
         "stiffness",
         description=(
@@ -734,6 +771,10 @@ class Task(_Model):
         if self.spiral.stiffness not in self.stiffness.matrices:
             raise ValueError(f"spiral.stiffness: no matrix named {self.spiral.stiffness!r}")
         names = self.action_names
+        if "safe_action" in self.deploy.model_fields_set and self.deploy.safe_action not in names:
+            raise ValueError(
+                f"deploy.safe_action: no action named {self.deploy.safe_action!r} (actions: {', '.join(names)})"
+            )
         for role, name in self.oracle.roles.model_dump().items():
             if name not in names and self.oracle.roles != OracleRoles():  # the defaults name K1–K4
                 raise ValueError(

@@ -14,3 +14,6 @@ position:                           # as in peg-conventional.yaml
     hold: [0.0, 0.0]
 oracle:
   roles: {both_off: "+x-y", y_aligned: "+x", x_aligned: "-y", captured: hold}
+
+deploy:
+  safe_action: hold                 # assumption: the watchdog holds the reference (actions here are moves, not matrices)

@@ -19,3 +19,6 @@ oracle:
     y_aligned: "+x"
     x_aligned: "-y"
     captured: hold
+
+deploy:
+  safe_action: hold                 # assumption: the watchdog holds the reference (actions here are moves, not matrices)

@@ -153,3 +153,10 @@ spiral:                             # assumption: all of it — the scripted ind
   pitch_mm: 0.5                     # assumption: radius grows 0.5 mm a turn, about the tip chamfer's capture width
   speed_mm_s: 5.0                   # assumption: path speed, the descent speed
   drop_mm: 0.2                      # assumption: the tip 0.2 mm below where the spiral started = hole found
+
+deploy:                             # the controller in the loop, `--policy tcp://HOST:PORT` (docs/protocol.md); not the paper's
+  safe_action: K4                   # assumption: the watchdog's matrix, the paper's insertion stiffness (the paper's cell has no watchdog)
+  reply_deadline_ms: null           # assumption: null = agent.period_ms (20 ms, the paper's NN-computer budget); wall clock, request sent → reply received
+  on_late_reply: keep_last          # assumption: a late reply keeps the last K for that step (the late reply is discarded)
+  on_lost_connection: safe          # assumption: a lost server switches to safe_action
+  reconnect: true                   # assumption: after a lost connection, one reconnect try per agent step

@@ -61,7 +61,7 @@ class PolicySource:
 
 
 def _is_file_spec(spec: str) -> bool:
-    return spec.endswith(".pt") or "/" in spec
+    return not spec.startswith("tcp://") and (spec.endswith(".pt") or "/" in spec)
 
 
 def policy_source(spec: str | PolicySource) -> PolicySource:
@@ -85,7 +85,8 @@ def policy_source(spec: str | PolicySource) -> PolicySource:
 
 
 def make_policy(task: Task, spec: str | PolicySource) -> Policy:
-    """A policy from its spec: ``oracle``, ``random``, ``fixed:NAME`` or a policy file (``*.pt``).
+    """A policy from its spec: ``oracle``, ``random``, ``fixed:NAME``, a policy file (``*.pt``) or
+    ``tcp://HOST:PORT`` (a ``stiffrl serve`` server, :class:`stiffrl.deploy.policy.TcpPolicy`).
 
     A policy file is loaded without unpickling (tensors and plain values only) and checked against
     the task's observation and action sizes; a :class:`PolicySource` with bytes is loaded from them.
@@ -96,6 +97,10 @@ def make_policy(task: Task, spec: str | PolicySource) -> Policy:
     content = None
     if isinstance(spec, PolicySource):
         spec, content = spec.spec, spec.content
+    if spec.startswith("tcp://"):
+        from stiffrl.deploy.policy import TcpPolicy
+
+        return TcpPolicy(task, spec)
     if _is_file_spec(spec):
         from stiffrl.agents.dqn import load_policy
 
@@ -130,6 +135,9 @@ def run_episode(env: Any, policy: Policy, job: EpisodeJob, record: bool) -> Epis
             "steps": len(actions),
         }
         traceback.print_exc()
+    extra = getattr(policy, "episode_summary", None)  # e.g. the tcp:// policy's watchdog events
+    if extra is not None:
+        summary.update(extra())
     opts = getattr(env.episode, "options", None)
     if opts is not None:
         summary["offset_mm"] = [v * 1e3 for v in opts.offset_m]
@@ -249,8 +257,17 @@ def summarise(records: Sequence[EpisodeRecord]) -> dict[str, Any]:
         "max_penetration_um": (max(col(rows, "max_penetration_m"), default=0.0) * 1e6) if rows else None,
         "max_penetration_geometric_um": (max(geometric) * 1e6) if geometric else None,
         "failures": failures,
+        **_watchdog_totals(rows),
         "results": [_jsonable(r) for r in rows],
     }
+
+
+def _watchdog_totals(rows: list[dict[str, Any]]) -> dict[str, int]:
+    """``tcp://`` policies: the watchdog's events over all episodes (absent for other policies)."""
+    keys = ("watchdog_events", "watchdog_late", "watchdog_lost")
+    if not any("watchdog_events" in r for r in rows):
+        return {}
+    return {k: sum(int(r.get(k, 0)) for r in rows) for k in keys}
 
 
 def _jsonable(row: dict[str, Any]) -> dict[str, Any]:
