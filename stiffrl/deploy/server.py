@@ -157,9 +157,21 @@ class PolicyServer:
             self._sock.close()
 
     def wait(self) -> None:
-        """Block until :meth:`stop` (or Ctrl-C in the caller)."""
-        while not self._stop.wait(0.5):
-            pass
+        """Block until :meth:`stop`, Ctrl-C or SIGTERM (then stop; in the main thread only)."""
+        import signal
+
+        def on_term(signum: int, frame: object) -> None:
+            raise KeyboardInterrupt
+
+        previous = None
+        if threading.current_thread() is threading.main_thread():
+            previous = signal.signal(signal.SIGTERM, on_term)
+        try:
+            while not self._stop.wait(0.5):
+                pass
+        finally:
+            if previous is not None:
+                signal.signal(signal.SIGTERM, previous)
 
     @property
     def active_connections(self) -> int:

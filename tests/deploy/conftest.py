@@ -1,0 +1,66 @@
+"""Fixtures of the deployment tests: a real (tiny) training run, its bundle, a server on loopback."""
+
+from __future__ import annotations
+
+from collections.abc import Iterator
+from pathlib import Path
+
+import pytest
+
+pytest.importorskip("onnx")
+pytest.importorskip("onnxruntime")
+
+from stiffrl.config import Task, load_task  # noqa: E402
+from stiffrl.deploy.bundle import Bundle, OnnxPolicy, load_bundle  # noqa: E402
+from stiffrl.deploy.server import PolicyServer, ServerConfig  # noqa: E402
+
+TASKS = Path(__file__).resolve().parents[2] / "tasks"
+SMOKE = TASKS / "peg-smoke.yaml"
+
+
+@pytest.fixture(scope="session")
+def smoke_task() -> Task:
+    return load_task(SMOKE)
+
+
+@pytest.fixture(scope="session")
+def run_dir(tmp_path_factory: pytest.TempPathFactory, smoke_task: Task) -> Path:
+    """``stiffrl train`` on peg-smoke for 2 episodes: a real best.pt and latest.pt (≈ 5 s)."""
+    from stiffrl.experiments.train import new_run_dir, train_task
+
+    run = new_run_dir(smoke_task, 3, tmp_path_factory.mktemp("runs"))
+    train_task(smoke_task, 3, run, 2)
+    assert (run / "best.pt").is_file()
+    return run
+
+
+@pytest.fixture(scope="session")
+def bundle_dir(run_dir: Path, tmp_path_factory: pytest.TempPathFactory) -> Path:
+    from stiffrl.deploy.export import export_bundle
+
+    out = tmp_path_factory.mktemp("bundles") / "policy-bundle"
+    export_bundle(run_dir / "best.pt", out)
+    return out
+
+
+@pytest.fixture(scope="session")
+def bundle(bundle_dir: Path) -> Bundle:
+    return load_bundle(bundle_dir)
+
+
+@pytest.fixture
+def serve(bundle: Bundle) -> Iterator[object]:
+    """``serve(**config)`` → (server, port), started on 127.0.0.1; stopped at the end of the test."""
+    started: list[PolicyServer] = []
+    logs: list[str] = []
+
+    def start(**cfg: object) -> tuple[PolicyServer, int]:
+        server = PolicyServer(bundle, OnnxPolicy(bundle), ServerConfig(**cfg), log=logs.append)  # type: ignore[arg-type]
+        _, port = server.start()
+        server.logs = logs  # type: ignore[attr-defined]
+        started.append(server)
+        return server, port
+
+    yield start
+    for s in started:
+        s.stop()
