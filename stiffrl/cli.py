@@ -11,7 +11,6 @@ import functools
 import inspect
 import json
 import sys
-import time
 from collections.abc import Callable, Iterator
 from dataclasses import dataclass
 from pathlib import Path
@@ -703,8 +702,8 @@ PolicyOpt = Annotated[
     str | None,
     typer.Option(
         "--policy",
-        help="Required: oracle, random, spiral, fixed:NAME, a policy file (RUN_DIR/best.pt) or tcp://HOST:PORT "
-        "(a stiffrl serve server).",
+        help="Required: oracle, random, spiral, fixed:NAME, a policy file (RUN_DIR/best.pt) or "
+        "tcp://HOST:PORT (a stiffrl serve server).",
     ),
 ]
 WorkersOpt = Annotated[
@@ -1170,8 +1169,12 @@ def export_cmd(
 @app.command("serve")
 @user_errors
 def serve_cmd(
-    bundle: Annotated[Path, typer.Argument(help="A policy bundle folder (stiffrl export).", show_default=False)],
-    host: Annotated[str, typer.Option(help="Address to listen on; not loopback needs --token-file.")] = "127.0.0.1",
+    bundle: Annotated[
+        Path, typer.Argument(help="A policy bundle folder (stiffrl export).", show_default=False)
+    ],
+    host: Annotated[
+        str, typer.Option(help="Address to listen on; other than loopback it needs --token-file.")
+    ] = "127.0.0.1",
     port: Annotated[int, typer.Option(min=0, max=65535, help="TCP port (0: any free one).")] = 7000,
     token_file: Annotated[
         Path | None, typer.Option("--token-file", help="File holding the shared token clients must send.")
@@ -1180,14 +1183,19 @@ def serve_cmd(
     frame_timeout_s: Annotated[
         float, typer.Option(min=0.001, help="A frame must complete this long after its first byte, s.")
     ] = 2.0,
-    idle_timeout_s: Annotated[float, typer.Option(min=0.001, help="Close a connection idle this long, s.")] = 300.0,
+    idle_timeout_s: Annotated[
+        float, typer.Option(min=0.001, help="Close a connection idle this long, s.")
+    ] = 300.0,
 ) -> None:
     """Serve a bundle's policy over TCP (docs/protocol.md); one log line per connection. Ctrl-C stops."""
+    import time
+
     from stiffrl.deploy import bundle as bl
     from stiffrl.deploy import server as sv
 
     def log(line: str) -> None:
-        err_console.print(f"{time.strftime('%H:%M:%S')} {line}", markup=False, highlight=False, soft_wrap=True)
+        stamp = time.strftime("%H:%M:%S")
+        err_console.print(f"{stamp} {line}", markup=False, highlight=False, soft_wrap=True)
 
     with _deploy_errors():
         b = bl.load_bundle(bundle)

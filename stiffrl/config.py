@@ -773,7 +773,8 @@ class Task(_Model):
         names = self.action_names
         if "safe_action" in self.deploy.model_fields_set and self.deploy.safe_action not in names:
             raise ValueError(
-                f"deploy.safe_action: no action named {self.deploy.safe_action!r} (actions: {', '.join(names)})"
+                f"deploy.safe_action: no action named {self.deploy.safe_action!r} "
+                f"(actions: {', '.join(names)})"
             )
         for role, name in self.oracle.roles.model_dump().items():
             if name not in names and self.oracle.roles != OracleRoles():  # the defaults name K1–K4

@@ -15,9 +15,9 @@
  * client.error_code, e.g. 4 for a NaN state; the connection stays usable then).
  *
  * Build the demo:   cc -O2 -Wall -Wextra -o stiffrl_client stiffrl_client.c
- * Run:              ./stiffrl_client HOST PORT [--token-file FILE] [--bench N HZ] < states.txt
+ * Run:              ./stiffrl_client HOST PORT [--token-file FILE] [--bench SECONDS HZ] < states.txt
  *   without --bench: one state (8 numbers) per input line → "seq action k0 … k35" per output line;
- *   with --bench:    N requests at HZ per second (0: flat out) → one latency (µs) per output line.
+ *   with --bench:    requests for SECONDS at HZ per second (0: flat out) → one latency (µs) per line.
  */
 #define _POSIX_C_SOURCE 200809L
 #include <errno.h>
@@ -273,7 +273,7 @@ int main(int argc, char **argv) {
         return 2;
     }
     uint8_t token[513] = {0}; size_t token_len = 0;
-    long bench_n = -1; double bench_hz = 0;
+    double bench_s = -1, bench_hz = 0;
     for (int i = 3; i < argc; i++) {
         if (!strcmp(argv[i], "--token-file") && i + 1 < argc) {
             FILE *f = fopen(argv[++i], "rb");
@@ -283,7 +283,7 @@ int main(int argc, char **argv) {
             while (token_len && (token[token_len - 1] == '\n' || token[token_len - 1] == ' ' ||
                                  token[token_len - 1] == '\r' || token[token_len - 1] == '\t')) token_len--;
         } else if (!strcmp(argv[i], "--bench") && i + 2 < argc) {
-            bench_n = atol(argv[++i]); bench_hz = atof(argv[++i]);
+            bench_s = atof(argv[++i]); bench_hz = atof(argv[++i]);
         } else {
             fprintf(stderr, "error: unknown argument %s\n", argv[i]); return 2;
         }
@@ -297,9 +297,10 @@ int main(int argc, char **argv) {
     fprintf(stderr, "connected: %d actions, agent period %g s\n", client.n_actions, client.agent_period_s);
     double state[8], k[36];
     int action;
-    if (bench_n >= 0) {
+    if (bench_s >= 0) {
         int64_t period = bench_hz > 0 ? (int64_t)(1e9 / bench_hz) : 0, next = now_ns();
-        for (long i = 0; i < bench_n; i++) {
+        int64_t end = next + (int64_t)(bench_s * 1e9);
+        for (long i = 0; now_ns() < end; i++) {
             for (int j = 0; j < 8; j++) state[j] = sin(0.37 * (double)i + j); /* varied, finite */
             if (period) {
                 next += period;

@@ -166,14 +166,22 @@ def load_bundle(path: str | Path) -> Bundle:
         try:
             name = str(a["name"])
             terms = tuple(
-                (int(t["row"]), int(t["col"]), float(t["amplitude"]), float(t["omega_rad_s"]), float(t["phase_rad"]))
+                (
+                    int(t["row"]),
+                    int(t["col"]),
+                    float(t["amplitude"]),
+                    float(t["omega_rad_s"]),
+                    float(t["phase_rad"]),
+                )
                 for t in a.get("time_varying", [])
             )
         except (KeyError, TypeError, ValueError):
             raise BundleError(f"{mpath}: {where} needs name, K and well-formed time_varying terms") from None
         if int(a.get("index", -1)) != i or any(not (0 <= r < 6 and 0 <= c < 6) for r, c, *_ in terms):
             raise BundleError(f"{mpath}: {where} has another index or a term outside 6×6")
-        actions.append(Action(i, name, _matrix(a.get("K"), f"{where}.K"), terms, _matrix(a.get("D"), f"{where}.D")))
+        actions.append(
+            Action(i, name, _matrix(a.get("K"), f"{where}.K"), terms, _matrix(a.get("D"), f"{where}.D"))
+        )
     n_actions = _get(manifest, "network", "n_actions")
     if n_actions != len(actions) or _get(manifest, "network", "obs_dim") != 8:
         raise BundleError(f"{mpath}: network sizes do not match the 8 states and {len(actions)} actions")
@@ -249,4 +257,4 @@ def check_against_recorded(bundle: Bundle, policy: OnnxPolicy) -> dict[str, Any]
             f"{bundle.path}: onnxruntime here disagrees with torch at export (max |ΔQ| {diff:.3g}, "
             f"greedy actions {'equal' if equal else 'differ'})"
         )
-    return {"states": int(len(states)), "max_abs_q_diff": diff, "actions_equal": equal}
+    return {"states": len(states), "max_abs_q_diff": diff, "actions_equal": equal}

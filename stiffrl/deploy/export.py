@@ -67,7 +67,9 @@ def _require_onnx() -> Any:
     try:
         import onnx
     except ImportError:
-        raise BundleError('onnx is not installed: pip install "stiffrl[deploy]" (or pip install onnx)') from None
+        raise BundleError(
+            'onnx is not installed: pip install "stiffrl[deploy]" (or pip install onnx)'
+        ) from None
     return onnx
 
 
@@ -237,9 +239,14 @@ def resolve_task(policy_path: Path, meta: dict[str, Any], task: Task | None) -> 
     text = meta.get("task_yaml")
     where = f"{policy_path} (task_yaml)"
     if not text and (policy_path.parent / TASK_FILE).is_file():
-        text, where = (policy_path.parent / TASK_FILE).read_text(encoding="utf-8"), str(policy_path.parent / TASK_FILE)
+        text, where = (
+            (policy_path.parent / TASK_FILE).read_text(encoding="utf-8"),
+            str(policy_path.parent / TASK_FILE),
+        )
     if not text:
-        raise BundleError(f"{policy_path}: the policy file names no task and its folder has no task.yaml; give --task")
+        raise BundleError(
+            f"{policy_path}: the policy file names no task and its folder has no task.yaml; give --task"
+        )
     try:
         return task_from_yaml_text(str(text), where)
     except TaskError as exc:

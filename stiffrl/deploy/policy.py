@@ -61,12 +61,16 @@ def check_welcome(task: Task, welcome: proto.Welcome, where: str) -> None:
     names = task.action_names
     got = [a.name for a in welcome.actions]
     if got != names:
-        raise ValueError(f"{where} serves actions {', '.join(got)}; task {task.name!r} has {', '.join(names)}")
+        raise ValueError(
+            f"{where} serves actions {', '.join(got)}; task {task.name!r} has {', '.join(names)}"
+        )
     for (name, k), spec in zip(task.stiffness.action_set(), welcome.actions, strict=True):
         if not np.allclose(np.asarray(spec.k).reshape(6, 6), k.base, rtol=1e-12, atol=1e-9):
             raise ValueError(f"{where}: its {name} differs from task {task.name!r}'s")
         if tuple(tuple(t) for t in k.terms) != tuple(tuple(t) for t in spec.terms):
-            raise ValueError(f"{where}: the time-varying terms of its {name} differ from task {task.name!r}'s")
+            raise ValueError(
+                f"{where}: the time-varying terms of its {name} differ from task {task.name!r}'s"
+            )
     if abs(welcome.agent_period_s - task.agent.period_ms * 1e-3) > 1e-9:
         raise ValueError(
             f"{where}: agent period {welcome.agent_period_s * 1e3:g} ms; task {task.name!r} has "
@@ -95,12 +99,16 @@ class TcpPolicy:
             except OSError as exc:
                 raise ValueError(f"{spec}: cannot read token_file {token_file} ({exc.strerror})") from None
         if task.method != "stiffness":
-            raise ValueError(f"{spec}: a policy server chooses stiffness matrices; task {task.name!r} is method {task.method}")
+            raise ValueError(
+                f"{spec}: a policy server chooses stiffness matrices; task {task.name!r} is "
+                f"method {task.method}"
+            )
         names = task.action_names
         dep = task.deploy
         if dep.safe_action not in names:
             raise ValueError(
-                f"task {task.name!r} has no action {dep.safe_action!r} for the watchdog; set deploy.safe_action"
+                f"task {task.name!r} has no action {dep.safe_action!r} for the watchdog; "
+                "set deploy.safe_action"
             )
         self.task = task
         self.safe = names.index(dep.safe_action)
@@ -110,7 +118,7 @@ class TcpPolicy:
         try:
             self._connect(timeout_s=5.0)
         except ClientError as exc:
-            raise ValueError(f"--policy {self.name}: {exc}") from None
+            raise ValueError(str(exc)) from None
         self.last: int | None = None
         self.late = self.lost = 0
 
@@ -174,4 +182,8 @@ class TcpPolicy:
 
     def episode_summary(self) -> dict[str, int]:
         """This episode's watchdog events: late replies, steps without a server, and their sum."""
-        return {"watchdog_events": self.late + self.lost, "watchdog_late": self.late, "watchdog_lost": self.lost}
+        return {
+            "watchdog_events": self.late + self.lost,
+            "watchdog_late": self.late,
+            "watchdog_lost": self.lost,
+        }

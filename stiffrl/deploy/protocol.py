@@ -330,7 +330,9 @@ def _welcome(p: bytes) -> Welcome:
                 terms.append((row, col, amp, om, ph))
             actions.append(ActionSpec(name, k, tuple(terms)))
     except (struct.error, UnicodeDecodeError):
-        raise ProtocolError(ErrorCode.MALFORMED, "WELCOME truncated or with a name that is not UTF-8") from None
+        raise ProtocolError(
+            ErrorCode.MALFORMED, "WELCOME truncated or with a name that is not UTF-8"
+        ) from None
     if off != len(p):
         raise ProtocolError(ErrorCode.MALFORMED, f"WELCOME with {len(p) - off} trailing bytes")
     return Welcome(tuple(actions), t_c, t_a, t_g, sha, clock)

@@ -139,7 +139,9 @@ class PolicyServer:
             sock.bind((self.config.host, self.config.port))
         except OSError as exc:
             sock.close()
-            raise ServeError(f"cannot listen on {self.config.host}:{self.config.port} ({exc.strerror})") from None
+            raise ServeError(
+                f"cannot listen on {self.config.host}:{self.config.port} ({exc.strerror})"
+            ) from None
         sock.listen(min(self.config.max_connections, 512))
         sock.settimeout(0.2)
         self._sock = sock
@@ -200,7 +202,9 @@ class PolicyServer:
             if full:
                 try:
                     conn.settimeout(0.2)
-                    conn.sendall(proto.encode_error(proto.ErrorCode.BUSY, "server busy: too many connections"))
+                    conn.sendall(
+                        proto.encode_error(proto.ErrorCode.BUSY, "server busy: too many connections")
+                    )
                 except OSError:
                     pass
                 conn.close()
@@ -299,6 +303,8 @@ class PolicyServer:
         try:
             a = self.policy.act(np.asarray(req.state))
         except Exception as exc:  # onnxruntime failure: answer this request, keep the connection
-            return proto.encode_error(proto.ErrorCode.INTERNAL, f"inference failed ({type(exc).__name__})", req.seq)
+            return proto.encode_error(
+                proto.ErrorCode.INTERNAL, f"inference failed ({type(exc).__name__})", req.seq
+            )
         stats["requests"] += 1
         return proto.encode_reply(req.seq, a, self._k[a])

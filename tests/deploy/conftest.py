@@ -10,9 +10,9 @@ import pytest
 pytest.importorskip("onnx")
 pytest.importorskip("onnxruntime")
 
-from stiffrl.config import Task, load_task  # noqa: E402
-from stiffrl.deploy.bundle import Bundle, OnnxPolicy, load_bundle  # noqa: E402
-from stiffrl.deploy.server import PolicyServer, ServerConfig  # noqa: E402
+from stiffrl.config import Task, load_task
+from stiffrl.deploy.bundle import Bundle, OnnxPolicy, load_bundle
+from stiffrl.deploy.server import PolicyServer, ServerConfig
 
 TASKS = Path(__file__).resolve().parents[2] / "tasks"
 SMOKE = TASKS / "peg-smoke.yaml"

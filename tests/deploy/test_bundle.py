@@ -79,14 +79,23 @@ def test_manifest_carries_k5s_time_varying_terms() -> None:
 def test_export_refuses_a_position_method_task(run_dir: Path, tmp_path: Path) -> None:
     res = runner.invoke(
         app,
-        ["export", str(run_dir / "best.pt"), "--out", str(tmp_path / "b"), "--task", str(TASKS / "peg-conventional.yaml")],
+        [
+            "export",
+            str(run_dir / "best.pt"),
+            "--out",
+            str(tmp_path / "b"),
+            "--task",
+            str(TASKS / "peg-conventional.yaml"),
+        ],
     )
     assert res.exit_code == 2
     assert "method 'position'" in res.output
     assert not (tmp_path / "b").exists()
 
 
-def test_a_failed_check_writes_nothing(run_dir: Path, tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
+def test_a_failed_check_writes_nothing(
+    run_dir: Path, tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
     """An ONNX model that is not the policy's network: the check at export catches it."""
     import torch
 
@@ -142,7 +151,9 @@ def _damaged(bundle_dir: Path, tmp_path: Path, how: str) -> Path:
         ("nomanifest", "not a policy bundle"),
     ],
 )
-def test_serve_refuses_a_damaged_bundle_with_one_line(bundle_dir: Path, tmp_path: Path, how: str, message: str) -> None:
+def test_serve_refuses_a_damaged_bundle_with_one_line(
+    bundle_dir: Path, tmp_path: Path, how: str, message: str
+) -> None:
     d = _damaged(bundle_dir, tmp_path, how)
     res = runner.invoke(app, ["serve", str(d), "--port", "0"])
     assert res.exit_code == 2
@@ -156,7 +167,9 @@ def test_serve_refuses_a_public_address_without_a_token(bundle_dir: Path, tmp_pa
     assert "needs a shared token (--token-file FILE)" in res.output
     empty = tmp_path / "token"
     empty.write_text("\n")
-    res = runner.invoke(app, ["serve", str(bundle_dir), "--host", "0.0.0.0", "--port", "0", "--token-file", str(empty)])
+    res = runner.invoke(
+        app, ["serve", str(bundle_dir), "--host", "0.0.0.0", "--port", "0", "--token-file", str(empty)]
+    )
     assert res.exit_code == 2 and "is empty" in res.output
 
 
@@ -170,7 +183,8 @@ def test_stiffrl_serve_runs_without_torch_or_pybullet(bundle_dir: Path) -> None:
     """The real command in a process where importing torch or pybullet fails; SIGTERM stops it."""
     port = _free_port()
     code = (
-        "import sys; sys.modules['torch'] = None; sys.modules['pybullet'] = None; sys.modules['h5py'] = None\n"
+        "import sys\n"
+        "for m in ('torch', 'pybullet', 'h5py'): sys.modules[m] = None\n"
         "from stiffrl.cli import run; sys.exit(run(['serve', sys.argv[1], '--port', sys.argv[2]]))"
     )
     proc = subprocess.Popen(
@@ -197,3 +211,14 @@ def test_stiffrl_serve_runs_without_torch_or_pybullet(bundle_dir: Path) -> None:
     lines = err.strip().splitlines()
     assert "serving" in lines[0] and f"127.0.0.1:{port}" in lines[0]
     assert sum("1 requests" in line for line in lines) == 1  # one line for the one connection
+
+
+@pytest.mark.parametrize(("module", "command"), [("onnx", "export"), ("onnxruntime", "serve")])
+def test_a_missing_optional_dependency_is_one_line(
+    module: str, command: str, run_dir: Path, bundle_dir: Path, tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    monkeypatch.setitem(sys.modules, module, None)  # import fails as if not installed
+    args = [str(run_dir / "best.pt"), "--out", str(tmp_path / "b")] if command == "export" else [str(bundle_dir)]
+    res = runner.invoke(app, [command, *args])
+    assert res.exit_code == 2
+    assert f"{module} is not installed" in res.output and 'stiffrl[deploy]' in res.output

@@ -25,7 +25,9 @@ pytestmark = pytest.mark.skipif(CC is None, reason="no C compiler (cc/gcc) on th
 def c_client(tmp_path_factory: pytest.TempPathFactory) -> Path:
     exe = tmp_path_factory.mktemp("c") / "stiffrl_client"
     flags = ["-std=c99", "-O2", "-Wall", "-Wextra", "-Werror", "-pedantic"]
-    subprocess.run([CC, *flags, "-o", str(exe), str(SOURCE), "-lm"], check=True, capture_output=True, text=True)
+    subprocess.run(
+        [CC, *flags, "-o", str(exe), str(SOURCE), "-lm"], check=True, capture_output=True, text=True
+    )
     # the embeddable part alone (no demo main) compiles too
     subprocess.run(
         [CC, *flags, "-DSTIFFRL_CLIENT_NO_MAIN", "-c", "-o", str(exe) + ".o", str(SOURCE)],
@@ -44,7 +46,11 @@ def test_c_client_answers_equal_the_python_clients(c_client: Path, serve: Any, b
     lines = [" ".join(repr(float(v)) for v in s) for s in states]
     lines.insert(7, "nan 0 0 0 0 0 0 0")  # refused (BAD_STATE), the connection kept
     run = subprocess.run(
-        [str(c_client), "127.0.0.1", str(port)], input="\n".join(lines) + "\n", capture_output=True, text=True, timeout=60
+        [str(c_client), "127.0.0.1", str(port)],
+        input="\n".join(lines) + "\n",
+        capture_output=True,
+        text=True,
+        timeout=60,
     )
     assert run.returncode == 0, run.stderr
     out = run.stdout.strip().splitlines()
@@ -85,13 +91,13 @@ def test_c_client_refuses_a_wrong_token(c_client: Path, bundle: Bundle, tmp_path
         assert run.returncode == 1 and "missing or wrong token" in run.stderr
         token.write_text("right\n")
         run = subprocess.run(
-            [str(c_client), "127.0.0.1", str(port), "--token-file", str(token), "--bench", "50", "0"],
+            [str(c_client), "127.0.0.1", str(port), "--token-file", str(token), "--bench", "0.2", "0"],
             capture_output=True,
             text=True,
             timeout=30,
         )
         assert run.returncode == 0, run.stderr
         lat = [float(v) for v in run.stdout.split()]
-        assert len(lat) == 50 and all(v > 0 for v in lat)
+        assert len(lat) >= 10 and all(v > 0 for v in lat)
     finally:
         server.stop()

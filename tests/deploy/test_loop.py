@@ -40,11 +40,29 @@ def test_tcp_policy_equals_the_in_process_policy(serve: Any, run_dir: Path, tmp_
     task = _variant(tmp_path, "  reply_deadline_ms: 5000\n")
     common = ["--episodes", "2", "--seed", "5", "--workers", "1", "--json", "--no-traces"]
     res_local = runner.invoke(
-        app, ["evaluate", str(task), "--policy", str(run_dir / "best.pt"), "--out", str(tmp_path / "a.h5"), *common]
+        app,
+        [
+            "evaluate",
+            str(task),
+            "--policy",
+            str(run_dir / "best.pt"),
+            "--out",
+            str(tmp_path / "a.h5"),
+            *common,
+        ],
     )
     assert res_local.exit_code == 0, res_local.output
     res_tcp = runner.invoke(
-        app, ["evaluate", str(task), "--policy", f"tcp://127.0.0.1:{port}", "--out", str(tmp_path / "b.h5"), *common]
+        app,
+        [
+            "evaluate",
+            str(task),
+            "--policy",
+            f"tcp://127.0.0.1:{port}",
+            "--out",
+            str(tmp_path / "b.h5"),
+            *common,
+        ],
     )
     assert res_tcp.exit_code == 0, res_tcp.output
     local, tcp = json.loads(res_local.stdout), json.loads(res_tcp.stdout)
@@ -76,8 +94,13 @@ class FakeServer:
     It answers request ``seq`` with action ``seq % 3`` (K1, K2, K3; never the safe K4).
     """
 
-    def __init__(self, welcome: proto.Welcome, stall_at: int | None = None, stall_s: float = 0.0,
-                 die_after: int | None = None) -> None:
+    def __init__(
+        self,
+        welcome: proto.Welcome,
+        stall_at: int | None = None,
+        stall_s: float = 0.0,
+        die_after: int | None = None,
+    ) -> None:
         self.welcome = proto.encode_welcome(welcome)
         self.stall_at, self.stall_s, self.die_after = stall_at, stall_s, die_after
         self.sock = socket.socket()

@@ -31,9 +31,9 @@ def _valid_frames() -> st.SearchStrategy[tuple[bytes, proto.Message]]:
     request = st.tuples(st.integers(0, 2**32 - 1), st.lists(finite, min_size=8, max_size=8)).map(
         lambda a: (proto.encode_request(a[0], a[1]), proto.Request(a[0], tuple(a[1])))
     )
-    reply = st.tuples(st.integers(0, 2**32 - 1), st.integers(0, 254), st.lists(finite, min_size=36, max_size=36)).map(
-        lambda a: (proto.encode_reply(*a), proto.Reply(a[0], a[1], tuple(a[2])))
-    )
+    reply = st.tuples(
+        st.integers(0, 2**32 - 1), st.integers(0, 254), st.lists(finite, min_size=36, max_size=36)
+    ).map(lambda a: (proto.encode_reply(*a), proto.Reply(a[0], a[1], tuple(a[2]))))
     error = st.tuples(st.integers(1, 9), st.text(max_size=50), st.integers(0, 2**32 - 1)).map(
         lambda a: (proto.encode_error(a[0], a[1], a[2]), proto.Error(a[0], a[1], a[2]))
     )

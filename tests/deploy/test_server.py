@@ -177,7 +177,7 @@ def test_a_hundred_clients_at_once(serve: Any) -> None:
     def run(i: int, c: PolicyClient) -> None:
         try:
             answers[i] = [c.request(np.full(8, 0.01 * j), timeout_s=10.0).action for j in range(20)]
-        except BaseException as exc:  # noqa: BLE001 - collected and asserted below
+        except BaseException as exc:
             errors.append(exc)
 
     threads = [threading.Thread(target=run, args=(i, c)) for i, c in enumerate(clients)]
