@@ -215,10 +215,17 @@ def test_stiffrl_serve_runs_without_torch_or_pybullet(bundle_dir: Path) -> None:
 
 @pytest.mark.parametrize(("module", "command"), [("onnx", "export"), ("onnxruntime", "serve")])
 def test_a_missing_optional_dependency_is_one_line(
-    module: str, command: str, run_dir: Path, bundle_dir: Path, tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+    module: str,
+    command: str,
+    run_dir: Path,
+    bundle_dir: Path,
+    tmp_path: Path,
+    monkeypatch: pytest.MonkeyPatch,
 ) -> None:
     monkeypatch.setitem(sys.modules, module, None)  # import fails as if not installed
-    args = [str(run_dir / "best.pt"), "--out", str(tmp_path / "b")] if command == "export" else [str(bundle_dir)]
+    args = (
+        [str(run_dir / "best.pt"), "--out", str(tmp_path / "b")] if command == "export" else [str(bundle_dir)]
+    )
     res = runner.invoke(app, [command, *args])
     assert res.exit_code == 2
-    assert f"{module} is not installed" in res.output and 'stiffrl[deploy]' in res.output
+    assert f"{module} is not installed" in res.output and "stiffrl[deploy]" in res.output

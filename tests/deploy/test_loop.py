@@ -72,6 +72,10 @@ def test_tcp_policy_equals_the_in_process_policy(serve: Any, run_dir: Path, tmp_
         b = {k: v for k, v in b.items() if not k.startswith("watchdog_")}
         assert a == b
     assert local["results"][0]["steps"] > 5
+    from stiffrl.io.results import read_summary
+
+    assert list(read_summary(tmp_path / "b.h5")["watchdog_events"]) == [0, 0]  # recorded in the file
+    assert "watchdog_events" not in read_summary(tmp_path / "a.h5")
 
 
 def test_tcp_spec_and_action_set_checks(serve: Any, bundle: Bundle) -> None:
@@ -161,8 +165,9 @@ def _episode(task: Task, policy: TcpPolicy) -> Any:
         env.close()
 
 
-def test_watchdog_on_a_stalling_server_keeps_the_last_k(bundle: Bundle, tmp_path: Path) -> None:
-    task = load_task(_variant(tmp_path, "  reply_deadline_ms: 100\n"))
+@pytest.mark.parametrize("rule", ["keep_last", "safe"])
+def test_watchdog_on_a_stalling_server(bundle: Bundle, tmp_path: Path, rule: str) -> None:
+    task = load_task(_variant(tmp_path, f"  reply_deadline_ms: 100\n  on_late_reply: {rule}\n"))
     fake = FakeServer(welcome_of(bundle), stall_at=5, stall_s=0.4)
     try:
         policy = TcpPolicy(task, f"tcp://127.0.0.1:{fake.port}")
@@ -173,10 +178,11 @@ def test_watchdog_on_a_stalling_server_keeps_the_last_k(bundle: Bundle, tmp_path
     s = rec.summary
     assert len(actions) >= 10
     assert s["watchdog_lost"] == 0
-    assert 1 <= s["watchdog_late"] == s["watchdog_events"] <= 6  # seq 5 (and the ones queued behind it)
-    assert actions[:4] == [1, 2, 0, 1]  # seq % 3
     late = s["watchdog_late"]
-    assert actions[4 : 4 + late] == [actions[3]] * late  # late: the last K kept, late replies discarded
+    assert 1 <= late == s["watchdog_events"] <= 6  # seq 5 (and the ones queued behind it)
+    assert actions[:4] == [1, 2, 0, 1]  # seq % 3
+    held = actions[3] if rule == "keep_last" else 3  # the last K, or K4 (deploy.safe_action)
+    assert actions[4 : 4 + late] == [held] * late  # the late replies were discarded
     # after the stall every reply is matched to its own request again
     assert actions[4 + late :] == [(i + 1) % 3 for i in range(4 + late, len(actions))]
 
