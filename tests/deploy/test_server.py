@@ -224,3 +224,28 @@ def test_token(bundle: Bundle) -> None:
             assert c.request(np.zeros(8)).action in range(4)
     finally:
         server.stop()
+
+
+def test_random_bytes_never_take_the_server_down(serve: Any) -> None:
+    """200 connections of random bytes (some starting with a valid header): each gets an ERROR frame,
+    or is closed; the server keeps answering a well-behaved client throughout."""
+    server, port = serve(frame_timeout_s=0.3)
+    rng = np.random.default_rng(7)
+    good = PolicyClient("127.0.0.1", port)
+    for i in range(200):
+        junk = rng.integers(0, 256, int(rng.integers(1, 300)), dtype=np.uint8).tobytes()
+        if i % 3 == 0:
+            junk = b"SK\x01" + bytes([int(rng.choice([1, 3]))]) + junk
+        with socket.create_connection(("127.0.0.1", port), timeout=5.0) as s:
+            s.sendall(junk)
+            s.shutdown(socket.SHUT_WR)  # then the server sees the end of the stream
+            try:
+                msg = _next(s)
+            except ConnectionResetError:  # closed with unread bytes: a reset instead of a FIN
+                msg = None
+            assert msg is None or isinstance(msg, proto.Error | proto.Welcome)
+        if i % 20 == 0:
+            assert good.request(rng.normal(size=8), timeout_s=2.0).action in range(4)
+    good.close()
+    _still_serving(port)
+    assert _logged(server, "requests")
