@@ -112,7 +112,7 @@ def main() -> None:
         port = _free_port()
         server = subprocess.Popen(
             [sys.executable, "-m", "stiffrl", "serve", str(bundle), "--port", str(port)],
-            stderr=subprocess.DEVNULL,
+            stderr=(tmp / "server.log").open("w"),
         )
         for _ in range(100):
             try:
@@ -151,6 +151,11 @@ def main() -> None:
             f"load average at start {load_before[0]:.2f} / {load_before[1]:.2f} / {load_before[2]:.2f}; "
             f"p99 target at 50 Hz: < 1000 µs"
         )
+        server.terminate()
+        server.wait(10)
+        server = None
+        print("server log (per connection: the time from the read that completed a request to its reply):")
+        print((tmp / "server.log").read_text().rstrip())
         if args.json_out:
             args.json_out.write_text(json.dumps(results, indent=1) + "\n")
     finally:

@@ -215,7 +215,7 @@ class PolicyServer:
     # ------------------------------------------------------------------ one connection
     def _serve_conn(self, conn: socket.socket, peer: str) -> None:
         t0 = time.monotonic()
-        stats = {"requests": 0, "bad_states": 0}
+        stats = {"requests": 0, "bad_states": 0, "service_ns": 0, "max_service_ns": 0}
         reason = "closed by the client"
         try:
             conn.setsockopt(socket.IPPROTO_TCP, socket.TCP_NODELAY, 1)
@@ -230,8 +230,11 @@ class PolicyServer:
             conn.close()
             with self._lock:
                 self._active -= 1
+            n = stats["requests"] + stats["bad_states"]
+            mean_us, max_us = stats["service_ns"] / max(n, 1) / 1e3, stats["max_service_ns"] / 1e3
+            service = f" (service mean {mean_us:.0f} µs, max {max_us:.0f} µs)" if n else ""
             self.log(
-                f"{peer}: {stats['requests']} requests, {stats['bad_states']} refused states, "
+                f"{peer}: {stats['requests']} requests, {stats['bad_states']} refused states{service}, "
                 f"{time.monotonic() - t0:.1f} s; {reason}"
             )
 
@@ -251,6 +254,7 @@ class PolicyServer:
         hello_deadline = now + cfg.handshake_timeout_s
         last_frame = now
         frame_started = now
+        got_ns = time.perf_counter_ns()
         while True:
             # every complete frame in the buffer
             while buf:
@@ -272,6 +276,9 @@ class PolicyServer:
                     greeted = True
                 elif isinstance(msg, proto.Request):
                     conn.sendall(self._answer(msg, stats))
+                    spent = time.perf_counter_ns() - got_ns  # from the read that completed it
+                    stats["service_ns"] += spent
+                    stats["max_service_ns"] = max(stats["max_service_ns"], spent)
                 else:
                     self._fail(conn, proto.ErrorCode.UNEXPECTED, f"{type(msg).__name__.upper()} after HELLO")
             if self._stop.is_set():
@@ -292,6 +299,7 @@ class PolicyServer:
                 continue
             if not chunk:
                 raise _Closed("disconnected in the middle of a frame" if buf else "closed by the client")
+            got_ns = time.perf_counter_ns()
             if not buf:
                 frame_started = time.monotonic()
             buf += chunk
