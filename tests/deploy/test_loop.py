@@ -104,9 +104,12 @@ class FakeServer:
         stall_at: int | None = None,
         stall_s: float = 0.0,
         die_after: int | None = None,
+        drop_after: int | None = None,
     ) -> None:
         self.welcome = proto.encode_welcome(welcome)
         self.stall_at, self.stall_s, self.die_after = stall_at, stall_s, die_after
+        self.drop_after = drop_after  # close the connection after that many requests, keep listening
+        self.connections = 0
         self.sock = socket.socket()
         self.sock.bind(("127.0.0.1", 0))
         self.sock.listen(8)
@@ -123,6 +126,8 @@ class FakeServer:
             threading.Thread(target=self._serve, args=(conn,), daemon=True).start()
 
     def _serve(self, conn: socket.socket) -> None:
+        self.connections += 1
+        first = self.connections == 1
         buf = b""
         n = 0
         with conn:
@@ -147,6 +152,8 @@ class FakeServer:
                     if n == self.die_after:
                         self.close()  # no reconnect possible: connection refused
                         return
+                    if first and n == self.drop_after:
+                        return  # this connection closes; the next connect is served
 
     def close(self) -> None:
         self.dead.set()
@@ -199,3 +206,26 @@ def test_watchdog_on_a_server_that_dies_switches_to_the_safe_k(bundle: Bundle, t
     assert actions[6:] == [3] * (len(actions) - 6)  # K4, the task's deploy.safe_action
     assert s["watchdog_lost"] == s["watchdog_events"] == len(actions) - 6
     assert s["watchdog_late"] == 0
+
+
+@pytest.mark.parametrize("reconnect", [True, False])
+def test_watchdog_reconnects_after_a_dropped_connection(
+    bundle: Bundle, tmp_path: Path, reconnect: bool
+) -> None:
+    task = load_task(_variant(tmp_path, f"  reply_deadline_ms: 200\n  reconnect: {str(reconnect).lower()}\n"))
+    fake = FakeServer(welcome_of(bundle), drop_after=6)
+    try:
+        policy = TcpPolicy(task, f"tcp://127.0.0.1:{fake.port}")
+        rec = _episode(task, policy)
+    finally:
+        fake.close()
+    actions = [int(a) for a in rec.actions]
+    assert len(actions) > 10
+    assert actions[:7] == [1, 2, 0, 1, 2, 0, 3]  # step 7 finds the connection gone: K4
+    if reconnect:  # step 8 reconnects; the new connection's requests are numbered from 1 again
+        assert rec.summary["watchdog_lost"] == 1
+        assert actions[7:] == [(i + 1) % 3 for i in range(len(actions) - 7)]
+        assert fake.connections == 2
+    else:
+        assert rec.summary["watchdog_lost"] == len(actions) - 6
+        assert actions[7:] == [3] * (len(actions) - 7)
