@@ -9,6 +9,7 @@ import time
 from pathlib import Path
 from typing import Any
 
+import numpy as np
 import pytest
 from typer.testing import CliRunner
 
@@ -229,3 +230,21 @@ def test_watchdog_reconnects_after_a_dropped_connection(
     else:
         assert rec.summary["watchdog_lost"] == len(actions) - 6
         assert actions[7:] == [3] * (len(actions) - 7)
+
+
+def test_tcp_policy_sends_the_token_file(bundle: Bundle, smoke_task: Task, tmp_path: Path) -> None:
+    from stiffrl.deploy.bundle import OnnxPolicy
+    from stiffrl.deploy.server import PolicyServer, ServerConfig
+
+    server = PolicyServer(bundle, OnnxPolicy(bundle), ServerConfig(token=b"t0ken"), log=lambda line: None)
+    _, port = server.start()
+    try:
+        with pytest.raises(ValueError, match="missing or wrong token"):
+            TcpPolicy(smoke_task, f"tcp://127.0.0.1:{port}")
+        token = tmp_path / "token"
+        token.write_text("t0ken\n")
+        policy = TcpPolicy(smoke_task, f"tcp://127.0.0.1:{port}?token_file={token}")
+        assert policy.act(np.zeros(8, dtype=np.float32)) in range(4)
+        policy.close()
+    finally:
+        server.stop()
