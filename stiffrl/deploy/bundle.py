@@ -97,6 +97,37 @@ class Bundle:
         """Hex sha256 of the resolved task the policy was trained on."""
         return str(self.manifest["task"]["sha256"])
 
+    def normalised_state(
+        self, tip_rel_hole_m: np.ndarray, dz_initial_m: float, wrench: np.ndarray
+    ) -> np.ndarray:
+        """The 8 numbers a controller sends, from what it measures (the manifest's ``state`` formulas).
+
+        Args:
+            tip_rel_hole_m: tip position (FK) minus the nominal hole top, (3,) m.
+            dz_initial_m: that z at the episode start, m.
+            wrench: the F/T reading at the tip, world frame, tared: F (N) and τ (Nm), (≥ 5,).
+
+        Returns:
+            float32 (8,): p_x, p_y, p_z, f_x, f_y, f_z, τ_x, τ_y.
+        """
+        st = self.manifest["state"]
+        xy, goal = float(st["xy_scale_m"]), float(st["goal_depth_m"])
+        fs, ts = st["force_scale_N"], st["torque_scale_Nm"]
+        rel, w = np.asarray(tip_rel_hole_m, dtype=float), np.asarray(wrench, dtype=float)
+        return np.array(
+            [
+                rel[0] / xy,
+                rel[1] / xy,
+                (rel[2] - dz_initial_m) / (dz_initial_m + goal),
+                w[0] / fs[0],
+                w[1] / fs[1],
+                w[2] / fs[2],
+                w[3] / ts[0],
+                w[4] / ts[1],
+            ],
+            dtype=np.float32,
+        )
+
 
 def _get(d: Any, *keys: str) -> Any:
     cur = d

@@ -11,6 +11,7 @@ import subprocess
 import sys
 import time
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 import pytest
@@ -229,3 +230,22 @@ def test_a_missing_optional_dependency_is_one_line(
     res = runner.invoke(app, [command, *args])
     assert res.exit_code == 2
     assert f"{module} is not installed" in res.output and "stiffrl[deploy]" in res.output
+
+
+def test_the_manifest_state_formulas_reproduce_the_observation(bundle: bl.Bundle, smoke_task: Any) -> None:
+    """A controller that normalises its measurements as docs/bundle.md says sends what the policy saw."""
+    from stiffrl.envs.insertion import InsertionEnv
+
+    env = InsertionEnv(smoke_task)
+    try:
+        obs, _ = env.reset(seed=11)
+        ep = env.episode
+        for step in range(15):
+            mine = bundle.normalised_state(ep.tip - ep.nominal_hole, ep.pz_initial, ep.wrench)
+            assert np.allclose(mine, obs, rtol=1e-6, atol=1e-7), step
+            obs, *_ = env.step(step % 4)
+            if ep.done:
+                break
+        assert step >= 10 and np.any(np.abs(obs[3:6]) > 0.0)  # moved, and the sensor read a force
+    finally:
+        env.close()
