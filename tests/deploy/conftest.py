@@ -64,3 +64,34 @@ def serve(bundle: Bundle) -> Iterator[object]:
     yield start
     for s in started:
         s.stop()
+
+
+@pytest.fixture
+def serve_command(bundle_dir: Path) -> Iterator[int]:
+    """The real command, ``stiffrl serve BUNDLE --port 0``, in its own process; yields its port."""
+    import re
+    import signal
+    import subprocess
+    import sys
+    import threading
+
+    proc = subprocess.Popen(
+        [sys.executable, "-m", "stiffrl", "serve", str(bundle_dir), "--port", "0"],
+        stderr=subprocess.PIPE,
+        text=True,
+    )
+    assert proc.stderr is not None
+    line = proc.stderr.readline()  # "HH:MM:SS serving … on 127.0.0.1:PORT"
+    match = re.search(r" on 127\.0\.0\.1:(\d+)", line)
+    if match is None:
+        proc.kill()
+        pytest.fail(f"stiffrl serve did not start: {line}{proc.stderr.read()}")
+    rest: list[str] = []
+    drain = threading.Thread(target=lambda: rest.extend(proc.stderr), daemon=True)  # never a full pipe
+    drain.start()
+    try:
+        yield int(match.group(1))
+    finally:
+        proc.send_signal(signal.SIGTERM)
+        proc.wait(timeout=10)
+        drain.join(5)

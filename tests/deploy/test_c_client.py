@@ -6,7 +6,6 @@ from __future__ import annotations
 import shutil
 import subprocess
 from pathlib import Path
-from typing import Any
 
 import numpy as np
 import pytest
@@ -38,8 +37,10 @@ def c_client(tmp_path_factory: pytest.TempPathFactory) -> Path:
     return exe
 
 
-def test_c_client_answers_equal_the_python_clients(c_client: Path, serve: Any, bundle: Bundle) -> None:
-    _, port = serve()
+def test_c_client_answers_equal_the_python_clients(
+    c_client: Path, serve_command: int, bundle: Bundle
+) -> None:
+    port = serve_command  # the real `stiffrl serve` process
     with np.load(bundle.path / "verification.npz") as data:
         states = np.asarray(data["states"][:300], dtype=np.float64)
     states[::50] *= 3.0  # and some beyond the recorded range
