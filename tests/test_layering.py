@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import subprocess
 import sys
+import tomllib
 from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -26,7 +27,8 @@ def test_import_contracts_are_kept() -> None:
     res = _lint_imports()
     assert res.returncode == 0, res.stdout + res.stderr
     assert "0 broken" in res.stdout
-    assert "7 kept" in res.stdout  # every contract of pyproject.toml was checked
+    n = len(tomllib.loads((ROOT / "pyproject.toml").read_text())["tool"]["importlinter"]["contracts"])
+    assert n >= 8 and f"{n} kept" in res.stdout  # every contract of pyproject.toml was checked
 
 
 def test_a_broken_contract_fails(tmp_path: Path) -> None:
