@@ -594,6 +594,9 @@ def train(
             interrupted = (
                 f"interrupted: checkpoint and log saved in {run_dir}; continue with --resume {run_dir}"
             )
+            from stiffrl.experiments.actors import parallel_collector
+
+            spread = engine.workers > 1 or engine.name != "local"  # evaluations and actors on the workers
             with _exit_130_on_ctrl_c(lambda exc: interrupted):  # train_task saved on its way out
                 result = tr.train_task(
                     t,
@@ -604,9 +607,8 @@ def train(
                     progress=on_row,
                     record_steps=record_steps,
                     device=device,
-                    evaluator=tr.parallel_evaluator(t, engine)
-                    if engine.workers > 1 or engine.name != "local"
-                    else None,
+                    evaluator=tr.parallel_evaluator(t, engine) if spread else None,
+                    collector=parallel_collector(t, engine) if spread and t.dqn.actors > 1 else None,
                 )
     except (tr.TrainError, PolicyFileError, TrainLogError) as exc:
         raise UsageError(str(exc)) from None

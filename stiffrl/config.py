@@ -589,6 +589,15 @@ class DQNConfig(_Model):
     )
     eval_every_episodes: int = Field(50, ge=1)
     eval_episodes: int = Field(10, ge=1)
+    actors: int = Field(
+        1,
+        ge=1,
+        description=(
+            "training episodes collected per round with the same weights (in parallel with "
+            "train --workers), then learnt from in order; 1: the classic loop, weights updated every "
+            "step. The result depends on this and the seed, never on the number of processes"
+        ),
+    )
 
 
 class OracleRoles(_Model):

@@ -485,7 +485,14 @@ def _cpu_copy(obj: Any) -> Any:
 
 
 def config_diff(a: Mapping[str, Any], b: Mapping[str, Any]) -> str:
-    """``"key: a → b, …"`` for the keys where two config dumps differ ("" when equal)."""
+    """``"key: a → b, …"`` for the keys where two DQN config dumps differ ("" when equal).
+
+    A key missing from one dump (written before the setting existed) counts as its default, so a
+    checkpoint of an older stiffrl resumes when the new setting keeps the old behaviour.
+    """
+    defaults = DQNConfig().model_dump(mode="json")
+    a = {**{k: defaults[k] for k in set(b) - set(a) if k in defaults}, **a}
+    b = {**{k: defaults[k] for k in set(a) - set(b) if k in defaults}, **b}
     keys = sorted(set(a) | set(b))
     return ", ".join(f"{k}: {a.get(k)!r} → {b.get(k)!r}" for k in keys if a.get(k) != b.get(k))
 

@@ -81,6 +81,14 @@ def default_workers() -> int:
         return os.cpu_count() or 1
 
 
+def _hashable(work: Work) -> bool:
+    try:
+        hash(work)
+    except TypeError:
+        return False
+    return True
+
+
 def _close(state: Any) -> None:
     close = getattr(state, "close", None)
     if callable(close):
@@ -193,8 +201,45 @@ class LocalBackend(Backend):
 
     name = "local"
 
+    def __init__(self, workers: int = 1, retries: int = DEFAULT_RETRIES) -> None:
+        super().__init__(workers, retries)
+        #: while used as a context manager: the worker pool of each Work, kept across map calls
+        #: (rounds of training actors would otherwise pay the spawn and the env build every round)
+        self._kept: dict[Work, ProcessPoolExecutor] | None = None
+
+    def __enter__(self) -> LocalBackend:
+        self._kept = {}
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        kept, self._kept = self._kept or {}, None
+        for pool in kept.values():
+            pool.shutdown(wait=True)
+
     def describe(self) -> str:
         return "this process" if self.workers == 1 else f"{self.workers} local processes"
+
+    def _new_pool(self, work: Work, slots: int) -> ProcessPoolExecutor:
+        import multiprocessing as mp
+
+        return ProcessPoolExecutor(
+            max_workers=slots, mp_context=mp.get_context("spawn"), initializer=_pool_init, initargs=(work,)
+        )
+
+    def _take_pool(self, work: Work, slots: int) -> tuple[ProcessPoolExecutor, int]:
+        """A pool for ``work``: the kept one (all ``workers`` slots) or a new one of ``slots``."""
+        if self._kept is None or not _hashable(work):
+            return self._new_pool(work, slots), slots
+        pool = self._kept.pop(work, None)
+        return (pool or self._new_pool(work, self.workers)), self.workers
+
+    def _give_back(self, work: Work, pool: ProcessPoolExecutor, clean: bool) -> None:
+        if not clean:
+            _kill_pool(pool)
+        elif self._kept is not None and _hashable(work):
+            self._kept[work] = pool  # idle workers, their state set up: the next map reuses them
+        else:
+            pool.shutdown(wait=True)  # the workers are idle: let them exit on their own
 
     def map(
         self, work: Work, jobs: Sequence[Any], on_result: Callable[[Any], None] | None = None
@@ -225,18 +270,10 @@ class LocalBackend(Backend):
     def _pool(
         self, work: Work, jobs: Sequence[Any], done: dict[int, Any], on_result: Callable[[Any], None] | None
     ) -> None:
-        import multiprocessing as mp
-
         pending = deque(range(len(jobs)))
         deaths = [0] * len(jobs)
-        slots = min(self.workers, len(jobs))
         while pending:
-            pool = ProcessPoolExecutor(
-                max_workers=slots,
-                mp_context=mp.get_context("spawn"),
-                initializer=_pool_init,
-                initargs=(work,),
-            )
+            pool, slots = self._take_pool(work, min(self.workers, len(jobs)))
             running: dict[Future[Any], int] = {}
             clean = False
             try:
@@ -266,10 +303,7 @@ class LocalBackend(Backend):
                     pending.extendleft(reversed(lost))
                 clean = not broken
             finally:
-                if clean:
-                    pool.shutdown(wait=True)  # the workers are idle: let them exit on their own
-                else:
-                    _kill_pool(pool)
+                self._give_back(work, pool, clean)
 
 
 # -------------------------------------------------------------------------------------- ray

@@ -52,6 +52,7 @@ from stiffrl.agents.dqn import (
 )
 from stiffrl.atomic import atomic_target, atomic_write_text
 from stiffrl.config import DQNConfig, Task, task_from_yaml_text
+from stiffrl.experiments.actors import ActorEpisode, ActorJob, Collector, epsilons, local_collector
 from stiffrl.experiments.backends import Backend, Work
 from stiffrl.io.trainlog import TrainLog
 
@@ -381,6 +382,76 @@ def _train_episode(
     return _Episode(row, extra, actions if record_steps else None, rewards if record_steps else None)
 
 
+def _round_size(run: _Run) -> int:
+    """Episodes in the next round: ``actors``, cut at the next evaluation and at the run's end."""
+    k = run.done + 1
+    while k < run.episodes and not run.due(k) and k - run.done < run.cfg.actors:
+        k += 1
+    return k - run.done
+
+
+def _train_round(
+    agent: DQNAgent,
+    collect: Collector,
+    run: _Run,
+    seed: int,
+    record_steps: bool,
+    episode_info: Callable[[dict[str, Any]], dict[str, Any]] | None,
+) -> list[_Episode]:
+    """One round of ``cfg.actors`` episodes: collect them with this round's weights, then learn from
+    their transitions in episode order (:mod:`stiffrl.experiments.actors`)."""
+    n = _round_size(run)
+    cfg = run.cfg
+    eps = epsilons(agent.epsilon, cfg.epsilon_decay, cfg.epsilon_min, n)
+    weights = policy_bytes(agent)
+    jobs = [
+        ActorJob(seed, run.done + j, train_episode_seed(seed, run.done + j), eps[j], weights)
+        for j in range(n)
+    ]
+    out = []
+    for job, ep in zip(jobs, collect(jobs), strict=True):
+        out.append(_learn_episode(agent, ep, job.epsilon, run.clock, record_steps, episode_info))
+    return out
+
+
+def _learn_episode(
+    agent: DQNAgent,
+    ep: ActorEpisode,
+    epsilon: float,
+    clock: _Clock,
+    record_steps: bool,
+    episode_info: Callable[[dict[str, Any]], dict[str, Any]] | None,
+) -> _Episode:
+    """The learner's side of one actor episode: every transition observed, then the episode ended."""
+    assert agent.epsilon == epsilon, "the actors' ε schedule and the agent's diverged"
+    t0 = time.perf_counter()
+    losses = []
+    for t, a in enumerate(ep.actions.tolist()):
+        loss = agent.observe(ep.obs[t], a, float(ep.rewards[t]), ep.obs[t + 1], bool(ep.terminated[t]))
+        if loss is not None:
+            losses.append(loss)
+    agent.end_episode()
+    clock.learn += time.perf_counter() - t0
+    clock.env += ep.env_s
+    success, t_exec, extra = _outcome(ep.info, episode_info)
+    row = {
+        "episode": ep.index + 1,
+        "return": float(np.sum(ep.rewards)),
+        "success": success,
+        "steps": len(ep.actions),
+        "execution_time_s": t_exec,
+        "epsilon": epsilon,
+        "mean_loss": float(np.mean(losses)) if losses else math.nan,
+        "action_counts": np.bincount(ep.actions, minlength=agent.n_actions).tolist(),
+        "wall_s": ep.wall_s,
+        "env_steps": agent.env_steps,
+    }
+    keep = record_steps
+    return _Episode(
+        row, extra, ep.actions.tolist() if keep else None, [float(r) for r in ep.rewards] if keep else None
+    )
+
+
 @dataclass
 class _Run:
     """A run's state between episodes, and how it is saved, evaluated and resumed.
@@ -542,6 +613,7 @@ def train(
     episode_info: Callable[[dict[str, Any]], dict[str, Any]] | None = None,
     meta: Mapping[str, Any] | None = None,
     device: str = "cpu",
+    collector: Collector | None = None,
 ) -> TrainResult:
     """Train a DQN for ``episodes`` episodes (in total, counting earlier sessions when resuming).
 
@@ -572,6 +644,9 @@ def train(
         meta: plain metadata (str/int/float/bool/list/dict) for the log attrs and policy files, e.g.
             ``task_yaml`` and ``normalisation``.
         device: torch device ("cpu" is bit-reproducible).
+        collector: with ``cfg.actors`` > 1, collects each round's episodes (``jobs → episodes``, see
+            :mod:`stiffrl.experiments.actors`), e.g. :func:`~stiffrl.experiments.actors.parallel_collector`
+            (the same episodes on several processes); None: one after another on the training env.
 
     Returns:
         The run's :class:`TrainResult`.
@@ -615,22 +690,33 @@ def train(
             ep_cols = run.log.episodes()
             recent_success = ep_cols["success"][-ROLLING_WINDOW:].tolist()
             recent_return = ep_cols["return"][-ROLLING_WINDOW:].tolist()
+            collect = collector or local_collector(env)
             while run.done < episodes:
-                ep = _train_episode(
-                    env, agent, train_episode_seed(seed, run.done), run.done + 1, run.clock, record_steps,
-                    episode_info,
-                )  # fmt: skip
-                run.log.add_episode(ep.row, ep.extra, ep.actions, ep.rewards)
-                run.done += 1
+                if cfg.actors == 1:  # the classic loop: act with the latest weights at every step
+                    batch = [
+                        _train_episode(
+                            env, agent, train_episode_seed(seed, run.done), run.done + 1, run.clock,
+                            record_steps, episode_info,
+                        )
+                    ]  # fmt: skip
+                else:  # a round of actors with this round's weights, then the learner
+                    batch = _train_round(agent, collect, run, seed, record_steps, episode_info)
+                for ep in batch:
+                    run.log.add_episode(ep.row, ep.extra, ep.actions, ep.rewards)
+                run.done += len(batch)
                 agent.snapshot()
                 snap_done = run.done
                 run.clock.wall = wall_before + time.perf_counter() - session_start
 
                 ev = run.evaluate(run.done, greedy) if run.due(run.done) else None
-                recent_success = [*recent_success, ep.row["success"]][-ROLLING_WINDOW:]
-                recent_return = [*recent_return, ep.row["return"]][-ROLLING_WINDOW:]
-                if progress is not None:
-                    progress(_progress_row(run, ep.row, (recent_success, recent_return), ev))
+                for i, ep in enumerate(batch):
+                    recent_success = [*recent_success, ep.row["success"]][-ROLLING_WINDOW:]
+                    recent_return = [*recent_return, ep.row["return"]][-ROLLING_WINDOW:]
+                    last = i == len(batch) - 1
+                    if progress is not None:
+                        progress(
+                            _progress_row(run, ep.row, (recent_success, recent_return), ev if last else None)
+                        )
         except KeyboardInterrupt:
             # Save the state at the end of the last complete episode: the partial one is replayed
             # identically on resume (its reset seed and the agent's RNG state are both restored).
@@ -674,6 +760,7 @@ def train_task(
     record_steps: bool = False,
     device: str = "cpu",
     evaluator: Callable[[DQNAgent, Sequence[int]], tuple[float, float, float]] | None = None,
+    collector: Collector | None = None,
 ) -> TrainResult:
     """:func:`train` on an insertion task: what ``stiffrl train`` runs, for one seed.
 
@@ -701,6 +788,7 @@ def train_task(
         meta=meta,
         device=device,
         evaluator=evaluator,
+        collector=collector,
     )
 
 

@@ -1,0 +1,182 @@
+"""Parallel actors: training episodes collected in rounds, with the learner's weights of the round.
+
+With ``dqn.actors: A`` > 1, :func:`stiffrl.experiments.train.train` runs rounds of A episodes: every
+episode of a round acts ε-greedily with the network as it was when the round began, then the learner
+takes the round's transitions in episode order — the buffer inserts, gradient steps and target syncs
+it would have taken had it seen them one by one. An actor episode depends only on the round's
+weights, its reset seed :func:`~stiffrl.experiments.train.train_episode_seed` ``(seed, i)``, its ε
+(the per-episode schedule at episode i) and its own exploration stream :func:`actor_rng`
+``(seed, i)``; so the run depends on ``actors`` and the seed, never on how many processes collect
+(``train --workers 1`` and ``2`` give the same run folder but for wall-clock fields) or on the
+backend (``--backend ray`` runs the actors on a cluster).
+
+``actors: 1`` is the classic loop (the agent acts with its latest weights at every step).
+"""
+
+from __future__ import annotations
+
+import hashlib
+import time
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+
+_ACTOR_STREAM = 0xAC7025  # entropy of the actors' exploration streams
+
+
+def actor_rng(seed: int, index: int) -> np.random.Generator:
+    """The ε-greedy stream of training episode ``index`` of a run seeded ``seed`` (actors > 1)."""
+    return np.random.default_rng(np.random.SeedSequence([_ACTOR_STREAM, seed, index]))
+
+
+@dataclass(frozen=True)
+class ActorJob:
+    """One training episode for an actor.
+
+    Attributes:
+        seed: the run seed.
+        index: the episode's 0-based index in the run.
+        reset_seed: its env reset seed.
+        epsilon: its exploration rate.
+        policy: the round's network, as a policy file's bytes.
+    """
+
+    seed: int
+    index: int
+    reset_seed: int
+    epsilon: float
+    policy: bytes
+
+
+@dataclass
+class ActorEpisode:
+    """What an actor sends back: the transitions of one episode and how it ended.
+
+    Attributes:
+        index: the episode's 0-based index.
+        obs: observations ``(T + 1, obs_dim)`` float32 (the first after reset, then after each step).
+        actions: ``(T,)`` actions.
+        rewards: ``(T,)`` rewards.
+        terminated: ``(T,)`` whether each step ended the MDP (only the last may).
+        info: the final step's ``info`` (plain values).
+        env_s: seconds in ``env.reset``/``env.step``.
+        wall_s: seconds for the whole episode.
+    """
+
+    index: int
+    obs: np.ndarray
+    actions: np.ndarray
+    rewards: np.ndarray
+    terminated: np.ndarray
+    info: dict[str, Any]
+    env_s: float
+    wall_s: float
+
+
+class _Greedy:
+    """The round's network, loaded once per round (cached by the bytes' hash)."""
+
+    def __init__(self) -> None:
+        self._key: str | None = None
+        self._policy: Any = None
+
+    def q_values(self, policy: bytes) -> Callable[[np.ndarray], np.ndarray]:
+        key = hashlib.sha256(policy).hexdigest()
+        if key != self._key:
+            from stiffrl.agents.dqn import load_policy
+
+            self._policy = load_policy(".actor-policy.pt", content=policy)
+            self._key = key
+        return self._policy.q_values
+
+
+def run_actor_episode(env: Any, greedy: _Greedy, job: ActorJob) -> ActorEpisode:
+    """Run one training episode: uniform random with probability ε, else argmax Q of the round."""
+    t_ep = time.perf_counter()
+    q_values = greedy.q_values(job.policy)
+    rng = actor_rng(job.seed, job.index)
+    n_actions = int(env.action_space.n)
+    t0 = time.perf_counter()
+    obs, info = env.reset(seed=job.reset_seed)
+    env_s = time.perf_counter() - t0
+    observations = [np.asarray(obs, dtype=np.float32)]
+    actions: list[int] = []
+    rewards: list[float] = []
+    terminated: list[bool] = []
+    while True:
+        if rng.random() < job.epsilon:
+            a = int(rng.integers(n_actions))
+        else:
+            a = int(np.argmax(q_values(obs)))
+        t0 = time.perf_counter()
+        obs, r, term, trunc, info = env.step(a)
+        env_s += time.perf_counter() - t0
+        observations.append(np.asarray(obs, dtype=np.float32))
+        actions.append(a)
+        rewards.append(float(r))
+        terminated.append(bool(term))
+        if term or trunc:
+            break
+    return ActorEpisode(
+        job.index,
+        np.stack(observations),
+        np.asarray(actions, dtype=np.int64),
+        np.asarray(rewards, dtype=np.float64),
+        np.asarray(terminated, dtype=bool),
+        dict(info),
+        env_s,
+        time.perf_counter() - t_ep,
+    )
+
+
+Collector = Callable[[Sequence[ActorJob]], list[ActorEpisode]]
+"""``jobs → episodes`` (in job order): how a round's episodes are collected."""
+
+
+def local_collector(env: Any) -> Collector:
+    """Collect a round's episodes one after another on ``env`` (this process)."""
+    greedy = _Greedy()
+    return lambda jobs: [run_actor_episode(env, greedy, job) for job in jobs]
+
+
+class _ActorWorker:
+    """A worker's env, built once from the task's YAML, and its cached round network."""
+
+    def __init__(self, task_yaml: str) -> None:
+        from stiffrl.config import task_from_yaml_text
+        from stiffrl.envs.insertion import InsertionEnv
+
+        self.env = InsertionEnv(task_from_yaml_text(task_yaml, "<task>"), diagnostics=False)
+        self.greedy = _Greedy()
+
+    def close(self) -> None:
+        self.env.close()
+
+
+def _run_actor_job(worker: _ActorWorker, job: ActorJob) -> ActorEpisode:
+    return run_actor_episode(worker.env, worker.greedy, job)
+
+
+def parallel_collector(task: Any, backend: Any) -> Collector:
+    """Collect a round's episodes of an insertion task on a backend's workers (local pool or Ray).
+
+    Every job carries the round's network; the episodes equal :func:`local_collector`'s on the
+    task's env, for any number of workers. Use the backend as a context manager around training,
+    so that a local pool stays up between rounds.
+    """
+    from stiffrl.experiments.backends import Work
+
+    work = Work(_ActorWorker, _run_actor_job, (task.to_yaml(),), "training episode")
+    return lambda jobs: backend.map(work, list(jobs))
+
+
+def epsilons(start: float, decay: float, floor: float, n: int) -> list[float]:
+    """The per-episode ε of the next ``n`` episodes from ``start``: each ``max(floor, decay·ε)`` of
+    the one before — the same float operations as :meth:`DQNAgent.end_episode`."""
+    out, eps = [], float(start)
+    for _ in range(n):
+        out.append(eps)
+        eps = max(floor, decay * eps)
+    return out
