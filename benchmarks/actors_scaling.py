@@ -62,7 +62,8 @@ def main() -> int:
             steps = int(log["steps"].sum())
             rate = 60 * args.episodes / wall
             print(
-                f"workers {w}: {args.episodes} episodes ({steps} steps), {wall:.1f} s: {rate:.1f} episodes/min"
+                f"workers {w}:"
+                f" {args.episodes} episodes ({steps} steps), {wall:.1f} s: {rate:.1f} episodes / min"
             )
     base = rows[0]
     for w, log, ck, wall in rows[1:]:
