@@ -10,6 +10,7 @@ import contextlib
 import functools
 import inspect
 import json
+import math
 import sys
 from collections.abc import Callable, Iterator
 from dataclasses import dataclass
@@ -349,6 +350,14 @@ OffsetOpt = Annotated[
     typer.Option("--offset-mm", help="Start offset x y from the nominal hole (mm); default: the task's."),
 ]
 TiltOpt = Annotated[float | None, typer.Option("--tilt-deg", help="Initial tilt (deg); default: the task's.")]
+HoleErrorOpt = Annotated[
+    tuple[float, float] | None,
+    typer.Option(
+        "--hole-error-mm",
+        help="Hole position error x y (mm): the true hole minus the believed (nominal) one, never observed; "
+        "default: drawn from the task's initial.hole_error.",
+    ),
+]
 AuditOpt = Annotated[
     bool,
     typer.Option(
@@ -367,10 +376,31 @@ def _audited(task: Task, audit: bool) -> Task:
     return task.model_copy(update={"diagnostics": diag})
 
 
-def _reset_options(offset_mm: tuple[float, float] | None, tilt_deg: float | None) -> dict[str, Any]:
+def _check_xy(values: tuple[float, float], option: str, task: Task | None) -> tuple[float, float]:
+    """Finite, and (with a task) within its lateral limit: beyond it the tip could never reach the hole."""
+    if not all(math.isfinite(v) for v in values):
+        raise UsageError(f"{option} {values[0]:g} {values[1]:g}: values must be finite")
+    if task is not None:
+        limit = task.termination.lateral_limit_mm
+        if max(abs(v) for v in values) >= limit:
+            raise UsageError(
+                f"{option} {values[0]:g} {values[1]:g}: must be within ±{limit:g} mm "
+                "(the task's termination.lateral_limit_mm)"
+            )
+    return (float(values[0]), float(values[1]))
+
+
+def _reset_options(
+    offset_mm: tuple[float, float] | None,
+    tilt_deg: float | None,
+    hole_error_mm: tuple[float, float] | None = None,
+    task: Task | None = None,
+) -> dict[str, Any]:
     opts: dict[str, Any] = {}
     if offset_mm is not None:
-        opts["offset_mm"] = tuple(offset_mm)
+        opts["offset_mm"] = _check_xy(offset_mm, "--offset-mm", None)
+    if hole_error_mm is not None:
+        opts["hole_error_mm"] = _check_xy(hole_error_mm, "--hole-error-mm", task)
     if tilt_deg is not None:
         if not -30.0 <= tilt_deg <= 30.0:
             raise UsageError(f"--tilt-deg {tilt_deg}: must be within ±30°")
@@ -390,6 +420,7 @@ def rollout(
     out: Annotated[Path | None, typer.Option(help="Results file (HDF5), written atomically.")] = None,
     offset_mm: OffsetOpt = None,
     tilt_deg: TiltOpt = None,
+    hole_error_mm: HoleErrorOpt = None,
     workers: Annotated[int, typer.Option(min=1, help="Parallel processes.")] = 1,
     traces: Annotated[bool, typer.Option(help="Store the 1 kHz traces in --out.")] = True,
     as_json: Annotated[bool, typer.Option("--json", help="Print the summary as JSON.")] = False,
@@ -400,7 +431,7 @@ def rollout(
 
     t = _audited(load_task(task), penetration_audit)
     _policy_arg(t, policy)
-    jobs = ro.make_jobs(seed, episodes, _reset_options(offset_mm, tilt_deg))
+    jobs = ro.make_jobs(seed, episodes, _reset_options(offset_mm, tilt_deg, hole_error_mm, t))
     engine = make_backend("local", workers)
     records = _run_and_save(t, task, policy, jobs, engine, out, traces, "rollout", seed)
     summary = ro.summarise(records)
@@ -722,6 +753,7 @@ def evaluate(
     ] = None,
     offset_mm: OffsetOpt = None,
     tilt_deg: TiltOpt = None,
+    hole_error_mm: HoleErrorOpt = None,
     workers: WorkersOpt = None,
     traces: Annotated[bool, typer.Option(help="Store the 1 kHz traces in --out.")] = True,
     as_json: Annotated[bool, typer.Option("--json", help="Print the summary as JSON (as rollout).")] = False,
@@ -738,7 +770,7 @@ def evaluate(
     out = _required(out, "--out", "the results file to write")
     t = _audited(load_task(task), penetration_audit)
     _policy_arg(t, policy)
-    jobs = ro.make_jobs(seed, episodes, _reset_options(offset_mm, tilt_deg))
+    jobs = ro.make_jobs(seed, episodes, _reset_options(offset_mm, tilt_deg, hole_error_mm, t))
     with backend.make(workers) as engine:
         records = _run_and_save(t, task, policy, jobs, engine, out, traces, "evaluate", seed)
     summary = ro.summarise(records)
@@ -761,17 +793,33 @@ def _grid_json(grid: np.ndarray) -> list[list[float | None]]:
 def sweep_offsets(
     task: TaskArg,
     policy: PolicyOpt = None,
+    vary: Annotated[
+        str,
+        typer.Option(
+            help="What the grid sets: start = the start offset from the believed hole (the hole error "
+            "drawn from the task, or --hole-error-mm); hole = the hole error, the paper's x-y stage (the "
+            "start from the task, or --offset-mm).",
+        ),
+    ] = "start",
     x_mm: Annotated[
         str | None,
-        typer.Option("--x-mm", help="Required: start offsets in x, START:STOP:STEP (mm, STOP included)."),
+        typer.Option("--x-mm", help="Required: x of each cell, START:STOP:STEP (mm, STOP included)."),
     ] = None,
     y_mm: Annotated[
         str | None,
-        typer.Option("--y-mm", help="Required: start offsets in y, START:STOP:STEP (mm, STOP included)."),
+        typer.Option("--y-mm", help="Required: y of each cell, START:STOP:STEP (mm, STOP included)."),
     ] = None,
     episodes_per_cell: Annotated[int, typer.Option(min=1, help="Episodes in each cell.")] = 1,
     seed: Annotated[int, typer.Option(help="Run seed; episode i is seeded from (seed, i).")] = 0,
     tilt_deg: TiltOpt = None,
+    offset_mm: Annotated[
+        tuple[float, float] | None,
+        typer.Option("--offset-mm", help="With --vary hole: the start offset x y (mm); default: the task's."),
+    ] = None,
+    hole_error_mm: Annotated[
+        tuple[float, float] | None,
+        typer.Option("--hole-error-mm", help="With --vary start: one hole error x y (mm) for every cell."),
+    ] = None,
     workers: WorkersOpt = None,
     out: Annotated[Path | None, typer.Option(help="Required: sweep file (HDF5), written atomically.")] = None,
     png: Annotated[Path | None, typer.Option(help="Heatmap PNG (default: --out with .png).")] = None,
@@ -781,7 +829,9 @@ def sweep_offsets(
     as_json: Annotated[bool, typer.Option("--json", help="Print the grid as JSON.")] = False,
     backend: BackendChoice = BackendChoice(),
 ) -> None:
-    """Success rate over a grid of start offsets; a sweep file and a heatmap PNG.
+    """Success rate over a grid of start offsets (--vary start) or hole errors (--vary hole).
+
+    Writes a sweep file (its ``vary`` attribute says which) and a heatmap PNG.
 
     The file is saved after each completed cell: Ctrl-C keeps the finished cells, and --resume
     runs only the rest (the result equals an uninterrupted sweep).
@@ -799,10 +849,19 @@ def sweep_offsets(
         xs, ys = ev.parse_range(x_text, "--x-mm"), ev.parse_range(y_text, "--y-mm")
     except ValueError as exc:
         raise UsageError(str(exc)) from None
+    if vary not in ev.VARY:
+        raise UsageError(f"--vary {vary!r}: use one of {', '.join(ev.VARY)}")
+    if vary == "hole" and hole_error_mm is not None:
+        raise UsageError("--hole-error-mm: the grid sets the hole error with --vary hole; drop one")
+    if vary == "start" and offset_mm is not None:
+        raise UsageError("--offset-mm: the grid sets the start offset with --vary start; drop one")
     t = load_task(task)
     _policy_arg(t, policy)
-    options = _reset_options(None, tilt_deg)
-    plan = ev.SweepPlan(xs, ys, episodes_per_cell, seed, options)
+    if vary == "hole":
+        for value, option in ((xs, "--x-mm"), (ys, "--y-mm")):
+            _check_xy((min(value), max(value)), option, t)
+    options = _reset_options(offset_mm, tilt_deg, hole_error_mm, t)
+    plan = ev.SweepPlan(xs, ys, episodes_per_cell, seed, options, vary=vary)
     with backend.make(workers) as engine:
         attrs = {
             "stiffrl_version": __version__,
@@ -814,6 +873,7 @@ def sweep_offsets(
             "workers": engine.workers,
             "backend": engine.name,
             "reset_options": json.dumps(options, sort_keys=True),
+            "vary": vary,
         }
         done: list[Any] = []
         if resume and out.exists():
@@ -858,6 +918,7 @@ def sweep_offsets(
     if as_json:
         overall = {k: v for k, v in ro.summarise(records).items() if k != "results"}
         data = {
+            "vary": vary,
             "x_mm": list(xs),
             "y_mm": list(ys),
             "episodes_per_cell": episodes_per_cell,
@@ -870,8 +931,11 @@ def sweep_offsets(
         return
     from rich.table import Table
 
-    table = Table(title=f"{t.name}: {policy}, success rate (%), {episodes_per_cell} episodes per cell")
-    table.add_column("Δy \\ Δx (mm)")
+    what = "hole error" if vary == "hole" else "start offset"
+    table = Table(
+        title=f"{t.name}: {policy}, success rate (%) per {what}, {episodes_per_cell} episodes per cell"
+    )
+    table.add_column("e_y \\ e_x (mm)" if vary == "hole" else "Δy \\ Δx (mm)")
     for x in xs:
         table.add_column(f"{x:g}", justify="right")
     for iy in reversed(range(len(ys))):

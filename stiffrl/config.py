@@ -499,12 +499,81 @@ class OffsetDistribution(_Model):
     half_width_mm: Vec2 = (0.0, 0.0)
 
 
+class HoleErrorDistribution(_Model):
+    """The hole's position error: true hole − nominal (believed) hole, x and y, drawn per episode.
+
+    The robot starts at ``offset`` from the *nominal* hole and every position in the state is
+    relative to it; the error is never observed (the paper's x-y stage moves the hole unbeknownst to
+    the robot). ``square``: ``center_mm`` + uniform ±``half_width_mm`` on each axis; ``disc``:
+    ``center_mm`` + uniform over the disc of ``radius_mm`` (uniform in area).
+    """
+
+    distribution: Literal["square", "disc"] = "square"
+    center_mm: Vec2 = (0.0, 0.0)
+    half_width_mm: NonNegFloat | None = None
+    radius_mm: NonNegFloat | None = None
+
+    @model_validator(mode="after")
+    def _one_size(self) -> HoleErrorDistribution:
+        if self.distribution == "square" and (self.half_width_mm is None or self.radius_mm is not None):
+            raise ValueError("distribution square takes half_width_mm (and no radius_mm)")
+        if self.distribution == "disc" and (self.radius_mm is None or self.half_width_mm is not None):
+            raise ValueError("distribution disc takes radius_mm (and no half_width_mm)")
+        return self
+
+    @property
+    def max_mm(self) -> float:
+        """The largest error on either axis the distribution can draw (mm)."""
+        size = self.half_width_mm if self.distribution == "square" else self.radius_mm
+        assert size is not None
+        return max(abs(self.center_mm[0]), abs(self.center_mm[1])) + size
+
+    def draw(self, rng: np.random.Generator) -> np.ndarray:
+        """One error (x, y) in mm. ``square`` draws exactly what the legacy ``hole_jitter_mm`` drew."""
+        c = np.asarray(self.center_mm, dtype=float)
+        if self.distribution == "square":
+            h = float(self.half_width_mm or 0.0)
+            return rng.uniform(-h, h, 2) + c
+        u, v = rng.uniform(0.0, 1.0, 2)
+        r = float(self.radius_mm or 0.0) * math.sqrt(u)
+        return c + r * np.array([math.cos(2 * math.pi * v), math.sin(2 * math.pi * v)])
+
+
 class InitialConfig(_Model):
-    """Initial conditions drawn per episode."""
+    """Initial conditions drawn per episode.
+
+    ``hole_jitter_mm: J`` (the legacy key) is read as ``hole_error: {distribution: square,
+    half_width_mm: J}``; where a file and the file it extends give both, ``hole_jitter_mm`` wins (it
+    can only come from a file written before ``hole_error`` existed). ``tilt_deg`` is one angle, or
+    ``[lo, hi]``: uniform in that range per episode.
+    """
 
     offset: OffsetDistribution = OffsetDistribution()
-    hole_jitter_mm: NonNegFloat = 0.5
-    tilt_deg: FiniteFloat = 0.0
+    hole_error: HoleErrorDistribution = HoleErrorDistribution(distribution="square", half_width_mm=0.5)
+    tilt_deg: FiniteFloat | tuple[FiniteFloat, FiniteFloat] = 0.0
+
+    @model_validator(mode="before")
+    @classmethod
+    def _legacy_jitter(cls, data: Any) -> Any:
+        if isinstance(data, dict) and "hole_jitter_mm" in data:
+            data = dict(data)
+            jitter = data.pop("hole_jitter_mm")
+            data["hole_error"] = {"distribution": "square", "half_width_mm": jitter}
+        return data
+
+    @field_validator("tilt_deg")
+    @classmethod
+    def _tilt_range(cls, v: float | tuple[float, float]) -> float | tuple[float, float]:
+        if isinstance(v, tuple) and v[0] > v[1]:
+            raise ValueError(f"tilt_deg range [{v[0]}, {v[1]}]: the first must not exceed the second")
+        return v
+
+    def draw_tilt(self, rng: np.random.Generator) -> float:
+        """This episode's tilt (deg): the fixed angle (no draw) or uniform over the range."""
+        if isinstance(self.tilt_deg, tuple):
+            lo, hi = self.tilt_deg
+            return float(rng.uniform(lo, hi))
+        return float(self.tilt_deg)
 
 
 class StateConfig(_Model):
@@ -896,12 +965,12 @@ def _merge(base: dict[str, Any], over: dict[str, Any], path: tuple[str, ...] = (
     out = dict(base)
     for key, value in over.items():
         old = out.get(key)
-        # A matrix entry is replaced whole, and so is a mapping whose ``kind`` changes (a gear
-        # geometry does not inherit a peg's diameters).
+        # A matrix entry is replaced whole, and so is a mapping whose ``kind`` or ``distribution``
+        # changes (a gear geometry does not inherit a peg's diameters, a disc not a square's half-width).
         whole = path == ("stiffness", "matrices") or (
             isinstance(value, dict)
             and isinstance(old, dict)
-            and value.get("kind", old.get("kind")) != old.get("kind")
+            and any(value.get(tag, old.get(tag)) != old.get(tag) for tag in ("kind", "distribution"))
         )
         if isinstance(value, dict) and isinstance(old, dict) and not whole:
             out[key] = _merge(out[key], value, (*path, str(key)))

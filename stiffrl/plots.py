@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import json
 from pathlib import Path
 from typing import TYPE_CHECKING
 
@@ -92,6 +93,14 @@ def _edges(centres: np.ndarray) -> np.ndarray:
     return np.concatenate([[c[0] - (mid[0] - c[0])], mid, [c[-1] + (c[-1] - mid[-1])]])
 
 
+def _policy_label(spec: str) -> str:
+    """A policy for a title: a policy file as its run folder and name, never an absolute path."""
+    if spec.endswith(".pt") or "/" in spec:
+        parts = Path(spec).parts
+        return "/".join(parts[-2:])
+    return spec
+
+
 def sweep_heatmap_figure(sweep: Sweep) -> plt.Figure:
     """Success rate per start-offset cell, the rate (%) printed in each cell ("–": not run)."""
     grids = sweep.grids()
@@ -114,8 +123,9 @@ def sweep_heatmap_figure(sweep: Sweep) -> plt.Figure:
     cb = fig.colorbar(mesh, ax=ax, fraction=0.05, pad=0.03)
     cb.set_label("success rate (%)", fontsize=8)
     cb.ax.tick_params(labelsize=MIN_FONT_PT)
-    ax.set_xlabel("Δx (mm)", fontsize=8)
-    ax.set_ylabel("Δy (mm)", fontsize=8)
+    hole = sweep.vary == "hole"
+    ax.set_xlabel("hole error e_x (mm)" if hole else "start offset Δx (mm)", fontsize=8)
+    ax.set_ylabel("hole error e_y (mm)" if hole else "start offset Δy (mm)", fontsize=8)
     if nx <= 12:
         ax.set_xticks(x)
     if ny <= 12:
@@ -125,9 +135,11 @@ def sweep_heatmap_figure(sweep: Sweep) -> plt.Figure:
     if 1 / 3 <= span_x / span_y <= 3:
         ax.set_aspect("equal")
     n = sweep.episodes_per_cell
+    tilt = json.loads(str(sweep.attrs.get("reset_options", "{}")) or "{}").get("tilt_deg")
+    what = "hole error swept" if hole else "start offset swept"
     ax.set_title(
-        f"{sweep.attrs.get('task_name', '')}: {sweep.attrs.get('policy', '')}, "
-        f"{n} episode{'s' if n != 1 else ''} per cell",
+        f"{sweep.attrs.get('task_name', '')}: {_policy_label(str(sweep.attrs.get('policy', '')))}\n"
+        f"{what}{'' if tilt is None else f', {tilt:g}°'}, {n} episode{'s' if n != 1 else ''} per cell",
         fontsize=8,
     )
     return fig
@@ -415,6 +427,7 @@ def action_map_plot(path: Path, out: Path, radius_mm: float = 0.5, frame: str = 
     except ValueError as exc:
         raise ResultsFileError(f"{path}: {exc}") from None
     n = amap.episodes
-    title = f"{res.attrs.get('task_name', '')}, {res.attrs.get('policy', '')}: {n} episode{'s' * (n != 1)}"
+    policy = _policy_label(str(res.attrs.get("policy", "")))
+    title = f"{res.attrs.get('task_name', '')}, {policy}: {n} episode{'s' * (n != 1)}"
     _save(action_map_figure(amap, title), out)
     return amap

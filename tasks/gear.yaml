@@ -2,7 +2,7 @@
 # a grasped spur gear goes onto a fixed shaft (20 µm clearance, 10 mm shaft) and must mesh with two
 # pre-fixed gears whose angles are unknown. K1-K4 find the shaft; K5 rocks the gear about z under the
 # insertion force until the teeth fall into mesh. Every value the paper does not give is "# assumption".
-extends: peg.yaml
+extends: peg-paper-kr50.yaml   # the pre-issue-15 default (K_r 50, 5 mm/s, ±0.5 mm), so its results stay as measured
 name: gear
 description: Gear onto a fixed shaft with 20 µm clearance, meshing with two fixed gears; K1-K5.
 

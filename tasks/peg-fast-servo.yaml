@@ -6,7 +6,7 @@
 # output before it reaches the contact. The real cell's stiff gripper and sensor (far stiffer than the
 # 2·10⁴ N/m grasp spring, which cannot be made stiffer than ≈3·10⁴ N/m at a 1 ms explicit step) raise
 # the force loop's bandwidth the same way a faster servo does here.
-extends: peg.yaml
+extends: peg-paper-kr50.yaml   # the pre-issue-15 default (K_r 50, 5 mm/s, ±0.5 mm), so its results stay as measured
 name: peg-fast-servo
 description: Peg-in-hole with a 100 rad/s joint position loop and admittance damping ratio 2 (sampling-period study variant).
 controller:

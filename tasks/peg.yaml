@@ -2,7 +2,7 @@
 # Every value the paper does not give is marked "# assumption"; DESIGN.md §3/§5 says where it came from.
 # Units follow the key names (_mm, _um, _ms, _deg ...); unsuffixed values are SI.
 name: peg
-description: Peg-in-hole, 20 µm clearance, start at (-3, +3) mm from the nominal hole, K1-K4.
+description: Peg-in-hole, 20 µm clearance, start at (-3, +3) mm from the believed hole, hole error up to ±3.5 mm, tilt 0-2°, K1-K4.
 seed: 0
 
 geometry:
@@ -35,9 +35,9 @@ grasp:
   kind: compliant                   # assumption: a rigid weld made impacts unphysical (DESIGN §3, fourth round)
   translational_stiffness_N_per_m: 2.0e4   # assumption
   translational_damping_ratio: 1.0  # assumption
-  tilt_stiffness_Nm_per_rad: 5.0    # assumption
+  tilt_stiffness_Nm_per_rad: 5.0    # assumption: the fingers' rotational give about the grasp point (a real parallel gripper's pads let a held peg rock by a fraction of a degree under ≈0.05 Nm); with the soft K_r below, 5 Nm/rad inserted every 2°-tilted oracle episode over the ±3 mm hole-error corners (docs/peg-evaluation.md)
   tilt_damping_ratio: 0.7           # assumption
-  torsion_stiffness_Nm_per_rad: 0.45  # assumption: stiffer went unstable at a 1 ms explicit step
+  torsion_stiffness_Nm_per_rad: 0.45  # assumption: the pads' give about the peg axis; stiffer went unstable at a 1 ms explicit step
   torsion_damping_ratio: 0.7        # assumption
 
 sensor:
@@ -64,7 +64,12 @@ admittance:
   reanchor_on_switch: false         # the paper's method: the admittance state stays continuous across switches
 
 stiffness:
-  rotational_default: [50.0, 50.0, 50.0]   # paper: K^r = diag(50, 50, 50) Nm/rad
+  # assumption: K^r = 0.75 Nm/rad (the paper: diag(50, 50, 50), kept in tasks/peg-paper-kr50.yaml). Under the
+  # insertion force the moment about the tip is capped near push × radius ≈ 0.04 Nm, which turns a 50 Nm/rad
+  # spring by < 0.1°: every 2°-tilted peg wedged (oracle 0 %). The paper's robot gives rotationally in its
+  # wrist and fingers where this simulated arm tracks rigidly; 0.75 lets the admittance straighten a 2° tilt
+  # (tasks/peg-soft-rot.yaml, oracle 100 % at 2°, README "2° initial tilt")
+  rotational_default: [0.75, 0.75, 0.75]
   matrices:
     K1:
       # The printed K1 ([[525,194,-194],[194,662,137],[-194,137,662]]) does not slide toward +x and -y
@@ -84,17 +89,19 @@ stiffness:
 
 trajectory:
   start_height_mm: 1.5              # assumption: start 1.5 mm above the hole's top surface
-  descent_speed_mm_s: 5.0           # assumption: faster approaches kicked the peg sideways (DESIGN §3)
-  travel_below_surface_mm: 12.0     # assumption: the reference stops 12 mm below the surface
+  descent_speed_mm_s: 10.0          # assumption: the search slides as fast as the descending reference preloads the admittance spring; at 5 mm/s the far corner of the ±3 mm hole-error grid (8.5 mm to go) needs 3.9 s. DESIGN §3 saw impacts kick the peg sideways above 5 mm/s; at 10 mm/s the oracle inserted every corner (tasks/peg-paper-kr50.yaml keeps 5 mm/s)
+  travel_below_surface_mm: 20.0     # assumption: K1 slides the tip ≈0.52 × the reference's depth below the surface (K2's 275/525 coupling); the hole error's far corner (−6, +6) mm from the start's true offset needs ≥ 16 mm (at 12 mm the oracle timed out there, 0/2)
   settle_s: 0.3                     # assumption: settling before the episode clock starts (tare at its end)
 
 initial:
   offset:
     kind: fixed
-    center_mm: [-3.0, 3.0]          # paper: start at negative p_x, positive p_y, 3 mm offset
+    center_mm: [-3.0, 3.0]          # paper: start at negative p_x, positive p_y, 3 mm from the believed hole
     half_width_mm: [0.0, 0.0]
-  hole_jitter_mm: 0.5               # assumption: true hole = nominal + uniform ±0.5 mm per axis
-  tilt_deg: 0.0                     # paper: 0° (2° in the tilted experiment)
+  hole_error:                       # the paper's x-y stage: true hole − believed hole, never observed
+    distribution: square            # assumption: uniform over the square
+    half_width_mm: 3.5              # assumption: the paper evaluates errors up to ±3 mm on both axes; training reaches 0.5 mm beyond so the grid's edge cells are not the distribution's edge
+  tilt_deg: [0.0, 2.0]              # assumption: uniform 0–2° per episode, so one policy serves the paper's 0° and 2° experiments
 
 state:
   xy_scale_m: 0.005                 # assumption: p_x, p_y divided by 5 mm (the paper feeds metres)
@@ -108,7 +115,7 @@ reward:
   step_cost: -0.005                 # assumption: stalling is not free: a greedy policy that waits in K4 pays per 20 ms step (the paper's reward has no such term; with 0 the greedy checkpoints swung between 0/10 and 8/10)
 
 termination:
-  max_steps: 200                    # assumption: 4 s. With the paper's 500 steps and γ = 0.99 a greedy policy learned to stall (DESIGN §3, sixth round); at 150 (3 s) random switching and fixed K1 timed out here with the peg 9.2–9.7 mm deep (random 0/10; at 200: 7/10), leaving the agent no success to learn from
+  max_steps: 150                    # assumption: 3 s. With the paper's 500 steps and γ = 0.99 a greedy policy learned to stall (DESIGN §3, sixth round). At 10 mm/s the oracle's slowest corner of the ±3 mm grid took 2.1 s; random switching still succeeds at small errors (4/4 at zero error, 1/4 at the far corner within 4 s), leaving the agent successes to learn from (tasks/peg-paper-kr50.yaml: 200 at 5 mm/s)
   success_depth_mm: 10.0            # assumption
   success_lateral_mm: 1.0           # assumption: and the tip within 1 mm of the true hole axis (inside the hole)
   force_limit_N: 50.0               # assumption: damage limit

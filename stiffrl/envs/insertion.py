@@ -127,8 +127,7 @@ class InsertionEnv(gym.Env[np.ndarray, np.int64]):
         if "hole_error_mm" in options:
             err = np.asarray(options["hole_error_mm"], dtype=float)
         else:
-            err = rng.uniform(-init.hole_jitter_mm, init.hole_jitter_mm, 2)
-        tilt = float(options.get("tilt_deg", init.tilt_deg))
+            err = init.hole_error.draw(rng)
         noise_seed = int(rng.integers(2**31))
         mesh_error = 0.0
         geo = self.task.geometry
@@ -139,6 +138,8 @@ class InsertionEnv(gym.Env[np.ndarray, np.int64]):
             )
         elif "mesh_error_deg" in options:
             raise ValueError("reset option mesh_error_deg is for gear tasks")
+        # a tilt range is drawn last, so a fixed tilt leaves every earlier draw as it was
+        tilt = float(options["tilt_deg"]) if "tilt_deg" in options else init.draw_tilt(rng)
         return EpisodeOptions(
             offset_m=(float(off[0]) * 1e-3, float(off[1]) * 1e-3),
             hole_error_m=(float(err[0]) * 1e-3, float(err[1]) * 1e-3),

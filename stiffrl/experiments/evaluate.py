@@ -39,6 +39,10 @@ REGIONS: tuple[str, ...] = ("off on both axes", "aligned in x only", "aligned in
 
 _MAX_RANGE_POINTS = 1000
 
+#: What a sweep's grid sets: the start offset from the believed hole, or the hole error (the paper's
+#: x-y stage), as the reset option it becomes.
+VARY: dict[str, str] = {"start": "offset_mm", "hole": "hole_error_mm"}
+
 
 # ------------------------------------------------------------------------------------- ranges
 def parse_range(text: str, option: str) -> tuple[float, ...]:
@@ -78,11 +82,12 @@ def parse_range(text: str, option: str) -> tuple[float, ...]:
 class SweepPlan:
     """The grid of a sweep and how its episodes are indexed and seeded.
 
-    :param x_mm: cell centres in x, start offsets from the nominal hole (mm).
+    :param x_mm: cell centres in x (mm): start offsets from the nominal hole, or hole errors.
     :param y_mm: likewise in y.
     :param episodes_per_cell: episodes in each cell.
     :param seed: run seed; episode ``index`` is seeded from ``(seed, index)``.
-    :param options: reset options shared by all cells (e.g. ``tilt_deg``); ``offset_mm`` is the cell's.
+    :param options: reset options shared by all cells (e.g. ``tilt_deg``); the varied one is the cell's.
+    :param vary: ``start`` (the cell sets ``offset_mm``) or ``hole`` (``hole_error_mm``); see :data:`VARY`.
     """
 
     x_mm: tuple[float, ...]
@@ -90,6 +95,11 @@ class SweepPlan:
     episodes_per_cell: int
     seed: int
     options: Mapping[str, Any] = field(default_factory=dict)
+    vary: str = "start"
+
+    def __post_init__(self) -> None:
+        if self.vary not in VARY:
+            raise ValueError(f"vary {self.vary!r}: use one of {', '.join(VARY)}")
 
     @property
     def cells(self) -> list[tuple[int, int]]:
@@ -101,11 +111,12 @@ class SweepPlan:
         return divmod(index // self.episodes_per_cell, len(self.x_mm))
 
     def jobs(self, cells: Sequence[tuple[int, int]]) -> list[ro.EpisodeJob]:
-        """The episodes of ``cells``, each started at its cell's offset."""
+        """The episodes of ``cells``, each with its cell's start offset or hole error."""
         out: list[ro.EpisodeJob] = []
         n = self.episodes_per_cell
+        key = VARY[self.vary]
         for iy, ix in cells:
-            opts = {**self.options, "offset_mm": (self.x_mm[ix], self.y_mm[iy])}
+            opts = {**self.options, key: (self.x_mm[ix], self.y_mm[iy])}
             out += ro.make_jobs(self.seed, n, opts, start=(iy * len(self.x_mm) + ix) * n)
         return out
 
@@ -141,8 +152,11 @@ def resume_mismatch(existing: Sweep, attrs: Mapping[str, Any], plan: SweepPlan) 
     )
     if not same_grid:
         return "its grid (--x-mm, --y-mm) differs"
+    old_vary = str(existing.attrs.get("vary", "start"))  # files before `vary` swept the start
+    if old_vary != plan.vary:
+        return f"it varies the {old_vary} (--vary {old_vary}), not the {plan.vary}"
     if str(existing.attrs.get("reset_options")) != str(attrs.get("reset_options")):
-        return "its reset options (--tilt-deg) differ"
+        return "its reset options (--tilt-deg, --offset-mm, --hole-error-mm) differ"
     return None
 
 

@@ -296,6 +296,11 @@ class Sweep:
     episodes_per_cell: int
     episodes: list[EpisodeRecord] = field(default_factory=list)
 
+    @property
+    def vary(self) -> str:
+        """What the grid set: ``start`` (start offsets; files without the attribute) or ``hole``."""
+        return str(self.attrs.get("vary", "start"))
+
     def grids(self) -> dict[str, np.ndarray]:
         """``success_rate``, ``successes``, ``episodes``, ``mean_time_s``, each (ny, nx)."""
         shape = (len(self.y_mm), len(self.x_mm))

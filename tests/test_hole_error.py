@@ -1,0 +1,217 @@
+"""The hole position error (the paper's x-y stage): config, draws, env, CLI options and sweeps."""
+
+from __future__ import annotations
+
+import json
+import math
+from pathlib import Path
+
+import numpy as np
+import pybullet as p
+import pytest
+import yaml
+from typer.testing import CliRunner
+
+from stiffrl.cli import app
+from stiffrl.config import HoleErrorDistribution, InitialConfig, TaskError, load_task, task_from_yaml_text
+from stiffrl.envs.insertion import InsertionEnv
+from stiffrl.experiments import evaluate as ev
+from stiffrl.io.results import read_sweep
+
+ROOT = Path(__file__).resolve().parents[1]
+TASKS = ROOT / "tasks"
+SMOKE = str(TASKS / "peg-smoke.yaml")
+runner = CliRunner()
+
+
+def _one_error_line(res: object, *needles: str) -> None:
+    assert res.exit_code == 2, res.output  # type: ignore[attr-defined]
+    lines = [ln for ln in res.output.strip().splitlines() if ln.strip()]  # type: ignore[attr-defined]
+    assert len(lines) == 1, res.output  # type: ignore[attr-defined]
+    assert "Traceback" not in lines[0]
+    for n in needles:
+        assert n in lines[0], lines[0]
+
+
+# ------------------------------------------------------------------------------------- config
+def test_the_legacy_jitter_is_a_square_hole_error() -> None:
+    init = InitialConfig.model_validate({"hole_jitter_mm": 0.7})
+    assert init.hole_error.distribution == "square" and init.hole_error.half_width_mm == 0.7
+    # the old key replaces a hole_error inherited from the file it extends
+    init = InitialConfig.model_validate(
+        {"hole_error": {"distribution": "disc", "radius_mm": 3.0}, "hole_jitter_mm": 0.0}
+    )
+    assert init.hole_error.distribution == "square" and init.hole_error.half_width_mm == 0.0
+    # and draws exactly what the old rng.uniform(-J, J, 2) drew
+    a, b = np.random.default_rng(5), np.random.default_rng(5)
+    np.testing.assert_array_equal(init.hole_error.draw(a), b.uniform(-0.0, 0.0, 2))
+    sq = HoleErrorDistribution(distribution="square", half_width_mm=0.5)
+    np.testing.assert_array_equal(sq.draw(a), b.uniform(-0.5, 0.5, 2))
+
+
+def test_a_disc_error_stays_in_its_disc_and_fills_it() -> None:
+    d = HoleErrorDistribution(distribution="disc", radius_mm=3.0, center_mm=(1.0, -1.0))
+    rng = np.random.default_rng(0)
+    e = np.array([d.draw(rng) for _ in range(4000)]) - np.array([1.0, -1.0])
+    r = np.hypot(e[:, 0], e[:, 1])
+    assert r.max() <= 3.0 + 1e-12
+    # uniform in area: half the draws within r/√2, and every quadrant about a quarter
+    assert abs(np.mean(r < 3.0 / math.sqrt(2.0)) - 0.5) < 0.03
+    for sx in (1, -1):
+        for sy in (1, -1):
+            assert abs(np.mean((sx * e[:, 0] > 0) & (sy * e[:, 1] > 0)) - 0.25) < 0.03
+    assert d.max_mm == 4.0
+
+
+@pytest.mark.parametrize(
+    ("initial", "needle"),
+    [
+        ({"hole_error": {"distribution": "disc", "half_width_mm": 1.0}}, "disc takes radius_mm"),
+        ({"hole_error": {"distribution": "square", "radius_mm": 1.0}}, "square takes half_width_mm"),
+        ({"hole_error": {"distribution": "ring", "radius_mm": 1.0}}, "initial.hole_error.distribution"),
+        ({"hole_error": {"distribution": "square", "half_width_mm": -1.0}}, "half_width_mm"),
+        ({"tilt_deg": [2.0, 0.0]}, "must not exceed"),
+    ],
+)
+def test_bad_initial_sections_name_the_field(tmp_path: Path, initial: dict, needle: str) -> None:
+    f = tmp_path / "t.yaml"
+    f.write_text(yaml.safe_dump({"extends": str(TASKS / "peg.yaml"), "initial": initial}))
+    with pytest.raises(TaskError) as info:
+        load_task(f)
+    msg = str(info.value)
+    assert "\n" not in msg and str(f) in msg and needle in msg, msg
+
+
+def test_a_variant_switching_to_a_disc_does_not_inherit_the_square(tmp_path: Path) -> None:
+    f = tmp_path / "t.yaml"
+    f.write_text(yaml.safe_dump({"extends": str(TASKS / "peg.yaml"),
+                                 "initial": {"hole_error": {"distribution": "disc", "radius_mm": 3.0}}}))  # fmt: skip
+    err = load_task(f).initial.hole_error
+    assert (err.distribution, err.radius_mm, err.half_width_mm) == ("disc", 3.0, None)
+
+
+def test_the_default_task_round_trips_and_draws_tilts_in_its_range() -> None:
+    task = load_task(TASKS / "peg.yaml")
+    again = task_from_yaml_text(task.to_yaml(), "peg")
+    assert again == task
+    init = task.initial
+    assert init.hole_error.max_mm >= 3.0  # the paper's stage errors, up to ±3 mm on both axes
+    assert isinstance(init.tilt_deg, tuple) and init.tilt_deg[0] <= 0.0 and init.tilt_deg[1] >= 2.0
+    rng = np.random.default_rng(1)
+    tilts = [init.draw_tilt(rng) for _ in range(200)]
+    assert min(tilts) >= init.tilt_deg[0] and max(tilts) <= init.tilt_deg[1]
+    assert np.ptp(tilts) > 1.5
+
+
+# ---------------------------------------------------------------------------------------- env
+def test_the_hole_error_moves_the_true_hole_and_not_the_observation() -> None:
+    env = InsertionEnv(TASKS / "peg.yaml", diagnostics=False)
+    try:
+        seen = []
+        for err in ((0.0, 0.0), (2.5, -1.5), (-3.0, 3.0)):
+            obs, info = env.reset(seed=11, options={"hole_error_mm": err, "tilt_deg": 0.0})
+            cell = env.episode.cell
+            pos, _ = p.getBasePositionAndOrientation(cell.hole, physicsClientId=cell.client)
+            seen.append((obs, np.asarray(pos) / cell.units.length, info["hole_error_m"]))
+        base_obs, base_pos, _ = seen[0]
+        for (obs, pos, reported), err in zip(seen[1:], ((2.5, -1.5), (-3.0, 3.0)), strict=True):
+            np.testing.assert_array_equal(obs, base_obs)  # the error is never observed
+            moved = (pos - base_pos) * 1e3  # mm
+            np.testing.assert_allclose(moved[:2], err, atol=1e-9)
+            assert abs(moved[2]) < 1e-9
+            np.testing.assert_allclose(np.asarray(reported) * 1e3, err, atol=1e-12)
+        # the start is at the task's offset from the *believed* hole whatever the error
+        tip = env.episode.tip - env.episode.nominal_hole
+        np.testing.assert_allclose(tip[:2], (-3e-3, 3e-3), atol=5e-6)
+    finally:
+        env.close()
+
+
+def test_without_an_option_the_error_comes_from_the_tasks_distribution() -> None:
+    env = InsertionEnv(TASKS / "peg.yaml", diagnostics=False)
+    try:
+        e = np.array([env.reset(seed=seed)[1]["hole_error_m"] for seed in range(6)]) * 1e3
+        h = env.task.initial.hole_error.half_width_mm
+        assert np.all(np.abs(e) <= h) and np.ptp(e) > 1.0
+    finally:
+        env.close()
+
+
+# ---------------------------------------------------------------------------------------- CLI
+@pytest.mark.parametrize(
+    ("extra", "needles"),
+    [
+        (["--hole-error-mm", "nan", "0"], ["--hole-error-mm", "finite"]),
+        (["--hole-error-mm", "9", "0"], ["--hole-error-mm", "lateral_limit_mm"]),
+        (["--hole-error-mm", "1"], ["--hole-error-mm"]),
+    ],
+)
+@pytest.mark.parametrize("command", ["rollout", "evaluate"])
+def test_bad_hole_errors_exit_2_with_one_line(
+    tmp_path: Path, command: str, extra: list[str], needles: list[str]
+) -> None:
+    args = [command, SMOKE, "--policy", "oracle", "--out", str(tmp_path / "r.h5"), *extra]
+    res = runner.invoke(app, args)
+    assert res.exit_code == 2, res.output
+    assert "Traceback" not in res.output
+    for n in needles:
+        assert n in res.output
+    assert not (tmp_path / "r.h5").exists()
+
+
+def test_rollout_runs_at_the_given_hole_error(tmp_path: Path) -> None:
+    out = tmp_path / "r.h5"
+    args = ["rollout", SMOKE, "--policy", "oracle", "--seed", "3", "--out", str(out), "--no-traces"]
+    res = runner.invoke(app, [*args, "--hole-error-mm", "0.2", "-0.1", "--json"])
+    assert res.exit_code == 0, res.output
+    row = json.loads(res.output[res.output.index("{") :])["results"][0]
+    assert row["hole_error_mm"] == pytest.approx([0.2, -0.1], abs=1e-12)
+
+
+@pytest.mark.parametrize(
+    ("extra", "needles"),
+    [
+        (["--vary", "tilt"], ["--vary 'tilt'", "start, hole"]),
+        (["--vary", "hole", "--hole-error-mm", "0", "0"], ["--hole-error-mm", "--vary hole"]),
+        (["--vary", "start", "--offset-mm", "0", "0"], ["--offset-mm", "--vary start"]),
+        (["--vary", "hole", "--x-mm", "-9:0:1"], ["--x-mm", "lateral_limit_mm"]),
+    ],
+)
+def test_sweep_vary_bad_options_exit_2(tmp_path: Path, extra: list[str], needles: list[str]) -> None:
+    args = ["sweep-offsets", SMOKE, "--policy", "oracle", "--out", str(tmp_path / "g.h5")]
+    if "--x-mm" not in extra:
+        args += ["--x-mm", "0"]
+    _one_error_line(runner.invoke(app, [*args, "--y-mm", "0", *extra]), *needles)
+    assert not (tmp_path / "g.h5").exists()
+
+
+def test_a_hole_sweep_records_what_it_varied(tmp_path: Path) -> None:
+    out = tmp_path / "h.h5"
+    args = ["sweep-offsets", SMOKE, "--policy", "oracle", "--vary", "hole", "--x-mm", "-0.2:0:0.2",
+            "--y-mm", "0.1", "--episodes-per-cell", "1", "--seed", "2", "--workers", "1"]  # fmt: skip
+    res = runner.invoke(app, [*args, "--out", str(out), "--json"])
+    assert res.exit_code == 0, res.output
+    data = json.loads(res.output[res.output.index("{") :])
+    assert data["vary"] == "hole"
+    sweep = read_sweep(out)
+    assert sweep.attrs["vary"] == "hole" and sweep.vary == "hole"
+    start = list(load_task(SMOKE).initial.offset.center_mm)
+    for ep, x in zip(sweep.episodes, (-0.2, 0.0), strict=True):
+        assert ep.summary["hole_error_mm"] == pytest.approx([x, 0.1], abs=1e-12)
+        assert ep.summary["offset_mm"] == pytest.approx(start, abs=1e-12)  # the start stays the task's
+    # resuming it as a start sweep is refused, in one line
+    res = runner.invoke(app, [*args[:5], "start", *args[6:], "--out", str(out), "--resume"])
+    _one_error_line(res, "--resume", "varies the hole")
+    # the heatmap says what was varied (labels and title)
+    fig = __import__("stiffrl.plots", fromlist=["x"]).sweep_heatmap_figure(sweep)
+    ax = fig.axes[0]
+    assert "hole error" in ax.get_xlabel() and "hole error" in ax.get_title()
+
+
+def test_a_start_sweep_is_still_the_default_and_says_so(tmp_path: Path) -> None:
+    plan = ev.SweepPlan((0.0,), (1.0,), 1, seed=0)
+    assert plan.vary == "start" and "offset_mm" in plan.jobs(plan.cells)[0].options
+    hole = ev.SweepPlan((0.0,), (1.0,), 1, seed=0, options={"offset_mm": (-1.0, 1.0)}, vary="hole")
+    assert hole.jobs(hole.cells)[0].options == {"offset_mm": (-1.0, 1.0), "hole_error_mm": (0.0, 1.0)}
+    with pytest.raises(ValueError, match="vary"):
+        ev.SweepPlan((0.0,), (1.0,), 1, seed=0, vary="tilt")
