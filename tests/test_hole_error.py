@@ -84,8 +84,8 @@ def test_bad_initial_sections_name_the_field(tmp_path: Path, initial: dict, need
 
 def test_a_variant_switching_to_a_disc_does_not_inherit_the_square(tmp_path: Path) -> None:
     f = tmp_path / "t.yaml"
-    f.write_text(yaml.safe_dump({"extends": str(TASKS / "peg.yaml"),
-                                 "initial": {"hole_error": {"distribution": "disc", "radius_mm": 3.0}}}))  # fmt: skip
+    disc = {"hole_error": {"distribution": "disc", "radius_mm": 3.0}}
+    f.write_text(yaml.safe_dump({"extends": str(TASKS / "peg.yaml"), "initial": disc}))
     err = load_task(f).initial.hole_error
     assert (err.distribution, err.radius_mm, err.half_width_mm) == ("disc", 3.0, None)
 
