@@ -6,8 +6,9 @@ the commit before (``--write FILE``), then check the commit after against them (
     python benchmarks/trace_hashes.py --write /tmp/before.json      # on the old commit
     python benchmarks/trace_hashes.py --check /tmp/before.json      # on the new one: exit 1 on any change
 
-The episodes: the oracle on ``tasks/peg.yaml`` (0°), on ``tasks/peg-tilt.yaml`` (2°) and on
-``tasks/gear.yaml``, and a random policy on ``tasks/peg.yaml`` (every action, bore and top face).
+The episodes: the oracle on ``tasks/peg-paper-kr50.yaml`` (0°, the default before issue 15, so the
+fingerprints of eab28f3 still apply), on ``tasks/peg-tilt.yaml`` (2°) and on
+``tasks/gear.yaml``, and a random policy on ``tasks/peg-paper-kr50.yaml`` (every action, bore and top face).
 """
 
 from __future__ import annotations
@@ -25,10 +26,10 @@ from stiffrl.envs.insertion import InsertionEnv
 
 ROOT = Path(__file__).resolve().parents[1]
 EPISODES = [
-    ("tasks/peg.yaml", "oracle", 11),
+    ("tasks/peg-paper-kr50.yaml", "oracle", 11),
     ("tasks/peg-tilt.yaml", "oracle", 3),
     ("tasks/gear.yaml", "oracle", 5),
-    ("tasks/peg.yaml", "random", 4),
+    ("tasks/peg-paper-kr50.yaml", "random", 4),
 ]
 
 
