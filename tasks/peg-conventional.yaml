@@ -1,7 +1,7 @@
 # The conventional method the paper compares with (Sec. I–II, Inoue et al. 2017): the same DQN, the same
 # state, reward and cell as tasks/peg.yaml, but every 20 ms the agent moves the position reference
 # instead of choosing a stiffness; the admittance model runs one fixed diagonal stiffness throughout.
-extends: peg.yaml
+extends: peg-paper-kr50.yaml   # the pre-issue-15 default, where its README results were measured (not re-trained on the new peg.yaml)
 name: peg-conventional
 description: Conventional method — DQN position commands (lateral reference increments) under fixed K4.
 method: position                    # the agent's action moves the reference (not the paper's method: its baseline)

@@ -65,14 +65,14 @@ def test_design_from_spec_writes_a_valid_variant_task(tmp_path: Path) -> None:
     out = tmp_path / "designed.yaml"
     spec = ROOT / "docs" / "examples" / "k1-from-k2.yaml"
     res = runner.invoke(
-        app, ["design-stiffness", str(TASKS / "peg.yaml"), "--spec", str(spec), "--out", str(out), "--json"]
+        app, ["design-stiffness", str(TASKS / "peg-paper-kr50.yaml"), "--spec", str(spec), "--out", str(out), "--json"]
     )
     assert res.exit_code == 0, res.output
     data = json.loads(res.output)
     assert data["designed"] == ["K1"]
     task = load_task(out)
     # the designed K1 replaced the derived one and equals it (same recipe, two routes)
-    derived = load_task(TASKS / "peg.yaml").stiffness.action_set()[0][1].base
+    derived = load_task(TASKS / "peg-paper-kr50.yaml").stiffness.action_set()[0][1].base
     designed = dict(task.stiffness.action_set())["K1"].base
     np.testing.assert_allclose(designed, derived, atol=1e-6)
 

@@ -22,8 +22,16 @@ def test_every_shipped_task_validates(path: Path) -> None:
     assert task.ticks_per_action == round(task.agent.period_ms / task.controller.period_ms)
 
 
-def test_peg_task_values() -> None:
+def test_the_default_peg_task_has_a_soft_rotational_block_and_the_paper_translational_ones() -> None:
     t = load_task(TASKS / "peg.yaml")
+    ks = dict(t.stiffness.action_set())
+    np.testing.assert_allclose(np.diag(ks["K4"].base), [300, 300, 800, 0.75, 0.75, 0.75])
+    assert t.initial.hole_error.distribution == "square" and t.initial.hole_error.half_width_mm == 3.5
+    assert t.initial.tilt_deg == (0.0, 2.0)
+
+
+def test_peg_task_values() -> None:
+    t = load_task(TASKS / "peg-paper-kr50.yaml")  # the paper's K_r = 50 (the default before issue 15)
     assert t.geometry.clearance_m == pytest.approx(20e-6, abs=1e-12)
     assert t.stiffness.action_names == ["K1", "K2", "K3", "K4"]
     assert t.ticks_per_action == 20

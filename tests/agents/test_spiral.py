@@ -91,7 +91,9 @@ def test_spiral_approaches_presses_spirals_and_stops_on_the_drop() -> None:
         zs.append(z_ref())
     dz = np.diff([z_hold, *zs])
     moving = dz < -1e-12
-    assert moving[0] and np.allclose(dz[moving], -speed * period)
+    steps = dz[moving]  # every step at the trajectory's speed; the last may stop part-way, at the floor
+    assert moving[0] and np.allclose(steps[:-1], -speed * period)
+    assert -speed * period - 1e-12 <= steps[-1] < 0.0
     assert min(zs) == pytest.approx(floor, abs=1e-12) and zs[-1] == pytest.approx(floor, abs=1e-12)
     # a new episode starts from scratch
     pol.reset(np.random.default_rng(1))

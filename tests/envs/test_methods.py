@@ -91,7 +91,7 @@ def test_conventional_oracle_and_spiral_insert() -> None:
     assert oracle.summary["success"], oracle.summary
     assert oracle.summary["switches"] == 0
     assert set(oracle.actions.tolist()) <= {0, 1, 2, 3} and 3 in oracle.actions.tolist()
-    peg = load_task(TASKS / "peg.yaml")
+    peg = load_task(TASKS / "peg-paper-kr50.yaml")
     # a hole 0.7 mm off the nominal: landing on the nominal misses it, the spiral finds it
     (spiral,) = run_episodes(peg, "spiral", [make_jobs(5, 1, {"hole_error_mm": (-0.7, 0.0)})[0]])
     s = spiral.summary

@@ -11,7 +11,7 @@ from stiffrl.experiments import rollout as ro
 
 @pytest.mark.slow
 def test_every_tick_audit_sees_at_least_the_sampled_check_and_changes_nothing_else() -> None:
-    task = load_task("tasks/peg.yaml")
+    task = load_task("tasks/peg-paper-kr50.yaml")
     audited = task.model_copy(
         update={"diagnostics": task.diagnostics.model_copy(update={"penetration_check": "every_tick"})}
     )
@@ -33,7 +33,7 @@ def test_every_tick_audit_sees_at_least_the_sampled_check_and_changes_nothing_el
 def test_with_three_substeps_the_overlap_stays_under_5_um_at_every_tick() -> None:
     """The per-tick overlap of the default 1 ms step (tens of µm at the bore's mouth, above) is the
     step's: with 3 Bullet sub-steps the same episode keeps every contact tick under 5 µm."""
-    task = load_task("tasks/peg.yaml")
+    task = load_task("tasks/peg-paper-kr50.yaml")
     fine = task.model_copy(
         update={
             "physics": task.physics.model_copy(update={"substeps": 3}),

@@ -19,7 +19,7 @@ FREE_TICKS = 200  # 0.2 s of free flight: the tip starts 1.5 mm above the block 
 
 
 def _free_flight(overrides: dict) -> tuple[Episode, np.ndarray, dict[str, np.ndarray]]:
-    task = with_overrides(load_task(TASKS / "peg.yaml"), overrides)
+    task = with_overrides(load_task(TASKS / "peg-paper-kr50.yaml"), overrides)
     ep = Episode(task, record=True)
     ep.begin(EpisodeOptions(offset_m=(-3e-3, 3e-3), noise_seed=7))
     f0 = ep.wrench.copy()  # the reading the first admittance update samples
@@ -66,14 +66,14 @@ def test_sensor_lowpass_cuts_the_noise_by_its_first_order_factor() -> None:
 
 def test_contact_compliance_option_reaches_the_hole() -> None:
     task = with_overrides(
-        load_task(TASKS / "peg.yaml"),
+        load_task(TASKS / "peg-paper-kr50.yaml"),
         {"physics.contact_stiffness_N_per_m": 2e5, "physics.contact_damping_Ns_per_m": 300.0},
     )
     ep = Episode(task)
     ep.begin(EpisodeOptions(offset_m=(-3e-3, 3e-3)))
     info = p.getDynamicsInfo(ep.cell.hole, -1, physicsClientId=ep.cell.client)
     assert (info[9], info[8]) == pytest.approx((2e5, 300.0))
-    rigid = Episode(load_task(TASKS / "peg.yaml"))
+    rigid = Episode(load_task(TASKS / "peg-paper-kr50.yaml"))
     rigid.begin(EpisodeOptions(offset_m=(-3e-3, 3e-3)))
     assert p.getDynamicsInfo(rigid.cell.hole, -1, physicsClientId=rigid.cell.client)[9] == -1.0  # unset
     ep.close()
@@ -86,7 +86,7 @@ def test_contact_time_with_a_noisy_sensor(signal: str) -> None:
     components crosses 0.5 N within milliseconds); judged on the 10 ms mean
     (termination.contact_signal: mean) it fires within a few ms of the first true contact."""
     task = with_overrides(
-        load_task(TASKS / "peg.yaml"), {"sensor.force_noise_N": 0.3, "termination.contact_signal": signal}
+        load_task(TASKS / "peg-paper-kr50.yaml"), {"sensor.force_noise_N": 0.3, "termination.contact_signal": signal}
     )
     ep = Episode(task, record=True)
     ep.begin(EpisodeOptions(offset_m=(-3e-3, 3e-3), noise_seed=7))
