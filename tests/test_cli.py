@@ -65,7 +65,16 @@ def test_design_from_spec_writes_a_valid_variant_task(tmp_path: Path) -> None:
     out = tmp_path / "designed.yaml"
     spec = ROOT / "docs" / "examples" / "k1-from-k2.yaml"
     res = runner.invoke(
-        app, ["design-stiffness", str(TASKS / "peg-paper-kr50.yaml"), "--spec", str(spec), "--out", str(out), "--json"]
+        app,
+        [
+            "design-stiffness",
+            str(TASKS / "peg-paper-kr50.yaml"),
+            "--spec",
+            str(spec),
+            "--out",
+            str(out),
+            "--json",
+        ],
     )
     assert res.exit_code == 0, res.output
     data = json.loads(res.output)

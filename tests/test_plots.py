@@ -45,7 +45,7 @@ def test_heatmap_cells_show_the_rates(tmp_path: Path) -> None:
         for ix, xx in enumerate(x):
             want = "–" if np.isnan(rates[iy, ix]) else f"{100 * rates[iy, ix]:.0f}"
             assert cells[(xx, yy)] == want
-    assert ax.get_xlabel() == "start offset Δx (mm)" and ax.get_ylabel() == "start offset Δy (mm)"  # vary = start
+    assert ax.get_xlabel() == "start offset Δx (mm)" and ax.get_ylabel() == "start offset Δy (mm)"
     assert fig.axes[1].get_ylabel() == "success rate (%)"  # the colour bar
     assert fig.get_size_inches()[0] == pytest.approx(plots.COLUMN_WIDTH_IN)
     _fonts_at_least(fig, plots.MIN_FONT_PT)

@@ -86,7 +86,8 @@ def test_contact_time_with_a_noisy_sensor(signal: str) -> None:
     components crosses 0.5 N within milliseconds); judged on the 10 ms mean
     (termination.contact_signal: mean) it fires within a few ms of the first true contact."""
     task = with_overrides(
-        load_task(TASKS / "peg-paper-kr50.yaml"), {"sensor.force_noise_N": 0.3, "termination.contact_signal": signal}
+        load_task(TASKS / "peg-paper-kr50.yaml"),
+        {"sensor.force_noise_N": 0.3, "termination.contact_signal": signal},
     )
     ep = Episode(task, record=True)
     ep.begin(EpisodeOptions(offset_m=(-3e-3, 3e-3), noise_seed=7))
