@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import json
 from pathlib import Path, PurePath
 
 import matplotlib
@@ -121,8 +122,9 @@ def sweep_heatmap_figure(sweep: Sweep) -> plt.Figure:
     cb = fig.colorbar(mesh, ax=ax, fraction=0.05, pad=0.03)
     cb.set_label("success rate (%)", fontsize=8)
     cb.ax.tick_params(labelsize=MIN_FONT_PT)
-    ax.set_xlabel("Δx (mm)", fontsize=8)
-    ax.set_ylabel("Δy (mm)", fontsize=8)
+    hole = sweep.vary == "hole"
+    ax.set_xlabel("hole error e_x (mm)" if hole else "start offset Δx (mm)", fontsize=8)
+    ax.set_ylabel("hole error e_y (mm)" if hole else "start offset Δy (mm)", fontsize=8)
     if nx <= 12:
         ax.set_xticks(x)
     if ny <= 12:
@@ -132,9 +134,11 @@ def sweep_heatmap_figure(sweep: Sweep) -> plt.Figure:
     if 1 / 3 <= span_x / span_y <= 3:
         ax.set_aspect("equal")
     n = sweep.episodes_per_cell
+    tilt = json.loads(str(sweep.attrs.get("reset_options", "{}")) or "{}").get("tilt_deg")
+    what = "hole error swept" if hole else "start offset swept"
     ax.set_title(
-        f"{sweep.attrs.get('task_name', '')}: {policy_label(sweep.attrs.get('policy', ''))}, "
-        f"{n} episode{'s' if n != 1 else ''} per cell",
+        f"{sweep.attrs.get('task_name', '')}: {policy_label(sweep.attrs.get('policy', ''))}\n"
+        f"{what}{'' if tilt is None else f', {tilt:g}°'}, {n} episode{'s' if n != 1 else ''} per cell",
         fontsize=8,
     )
     return fig
