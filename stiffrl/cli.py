@@ -22,6 +22,7 @@ import typer
 from rich.console import Console
 
 from stiffrl import __version__
+from stiffrl import console as view
 from stiffrl.config import Task, TaskError, load_task
 from stiffrl.experiments.backends import Backend, BackendError, WorkerLost, make_backend
 
@@ -283,20 +284,6 @@ def _policy_arg(task: Any, spec: str) -> str:
     return spec
 
 
-def _progress() -> Any:
-    from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeRemainingColumn
-
-    return Progress(
-        TextColumn("[bold]{task.description}"),
-        BarColumn(),
-        MofNCompleteColumn(),
-        TextColumn("{task.fields[status]}"),
-        TimeRemainingColumn(),
-        console=err_console,
-        transient=True,
-    )
-
-
 def _run_and_save(
     task: Any,
     task_path: Path,
@@ -315,7 +302,7 @@ def _run_and_save(
 
     attrs = run_metadata(task, task_path, policy, seed, engine, kind=kind, **(extra_attrs or {}))
     successes = 0
-    with _progress() as bar:
+    with view.progress_bar(err_console) as bar:
         tid = bar.add_task(kind, total=len(jobs), status="")
 
         def on_result(rec: Any) -> None:
@@ -336,36 +323,6 @@ def _run_and_save(
     if out is not None:
         write_results(out, Results(attrs, records), traces=record)
     return records
-
-
-def _print_summary(summary: dict[str, Any], title: str) -> None:
-    from rich.table import Table
-
-    def fmt(v: Any, unit: str = "", scale: float = 1.0, digits: int = 3) -> str:
-        return "—" if v is None else f"{v * scale:.{digits}f}{unit}"
-
-    t = Table(title=title, show_header=False)
-    t.add_column("metric")
-    t.add_column("value", justify="right")
-    rate = summary["success_rate"]
-    t.add_row("episodes", str(summary["episodes"]))
-    t.add_row("success", f"{summary['successes']} ({fmt(rate, ' %', 100, 1)})")
-    t.add_row(
-        "execution time mean / median",
-        f"{fmt(summary['mean_time_s'], ' s')} / {fmt(summary['median_time_s'], ' s')}",
-    )
-    t.add_row("search time mean", fmt(summary["mean_search_s"], " s"))
-    t.add_row("insertion time mean", fmt(summary["mean_insert_s"], " s"))
-    t.add_row("peak |F| (10 ms mean, F/T)", fmt(summary["max_force_N"], " N", digits=2))
-    t.add_row("peak |τ| (10 ms mean, F/T)", fmt(summary["max_torque_Nm"], " Nm", digits=3))
-    t.add_row("peak raw contact |F|", fmt(summary["max_contact_force_N"], " N", digits=2))
-    t.add_row("worst geometric overlap", fmt(summary["max_penetration_geometric_um"], " µm", digits=2))
-    t.add_row(
-        "deepest Bullet contact depth (stale points)", fmt(summary["max_penetration_um"], " µm", digits=2)
-    )
-    if summary["failures"]:
-        t.add_row("failures", ", ".join(f"{k} {v}" for k, v in sorted(summary["failures"].items())))
-    console.print(t)
 
 
 OffsetOpt = Annotated[
@@ -481,7 +438,7 @@ def rollout(
     if as_json:
         sys.stdout.write(json.dumps(summary, indent=1) + "\n")
     else:
-        _print_summary(summary, f"{t.name}: {policy}, {episodes} episodes, seed {seed}")
+        console.print(view.rollout_table(summary, f"{t.name}: {policy}, {episodes} episodes, seed {seed}"))
         if out is not None:
             console.print(f"wrote {out}")
 
@@ -609,7 +566,7 @@ def train(
             total = episodes
 
         engine = backend.make(workers)
-        with engine, _progress() as bar:
+        with engine, view.progress_bar(err_console) as bar:
             tid = bar.add_task("train", total=total, status="")
 
             def on_row(row: dict[str, Any]) -> None:
@@ -645,23 +602,8 @@ def train(
         raise UsageError(str(exc)) from None
     _note_lost_workers(engine)
     console.print(f"run folder {result.run_dir}")
-    _print_train_result(result, result.run_dir)
-
-
-def _print_train_result(result: Any, run_dir: Path) -> None:
-    best = result.best_eval
-    if best is not None:
-        console.print(
-            f"best greedy evaluation: {best.success_rate:.0%} success over {best.n} held-out episodes "
-            f"(after episode {best.episode}) → {run_dir / 'best.pt'}"
-        )
-    share_env = result.time_in_env_s / result.wall_s if result.wall_s else float("nan")
-    share_learn = result.time_in_learning_s / result.wall_s if result.wall_s else float("nan")
-    console.print(
-        f"{result.episodes_done} episodes in {result.wall_s:.0f} s "
-        f"({60 * result.episodes_done / max(result.wall_s, 1e-9):.1f} episodes/min; "
-        f"{share_env:.0%} in the simulator, {share_learn:.0%} in learning)"
-    )
+    for line in view.training_lines(result, result.run_dir):
+        console.print(line)
 
 
 def _train_seeds(
@@ -670,7 +612,7 @@ def _train_seeds(
     """``train --seeds``: one job per seed; a run folder per seed, written as each run finishes."""
     from stiffrl.experiments import train as tr
 
-    with _progress() as bar:
+    with view.progress_bar(err_console) as bar:
         tid = bar.add_task("train", total=len(seeds), status=f"{len(seeds)} seeds on {engine.describe()}")
 
         def on_run(run: Any, run_dir: Path) -> None:
@@ -693,7 +635,8 @@ def _train_seeds(
     _note_lost_workers(engine)
     for run, run_dir in runs:
         console.print(f"seed {run.seed}: run folder {run_dir}")
-        _print_train_result(run.result, run_dir)
+        for line in view.training_lines(run.result, run_dir):
+            console.print(line)
 
 
 plot_app = typer.Typer(help="Draw figures from results and training logs (PNG).", no_args_is_help=True)
@@ -738,39 +681,6 @@ def _required(value: Any, option: str, what: str) -> Any:
     if value is None:
         raise UsageError(f"{option}: required ({what})")
     return value
-
-
-def _fmt(v: float | None, digits: int = 3) -> str:
-    return "—" if v is None else f"{v:.{digits}f}"
-
-
-def _print_eval_summary(summary: dict[str, Any], records: list[Any], title: str) -> None:
-    """The evaluation table: success, mean / median / max of times and peaks, failures by reason."""
-    from rich.table import Table
-
-    from stiffrl.analysis import metric_rows
-
-    t = Table(title=title)
-    t.add_column("metric")
-    t.add_column("mean", justify="right")
-    t.add_column("median", justify="right")
-    t.add_column("max", justify="right")
-    n = summary["episodes"]
-    rate = summary["success_rate"]
-    t.add_row("episodes", str(n), "", "")
-    t.add_row(
-        "success", f"{summary['successes']} ({_fmt(None if rate is None else 100 * rate, 1)} %)", "", ""
-    )
-    for row in metric_rows(records):
-        t.add_row(
-            f"{row.label} ({row.unit})",
-            _fmt(row.mean, row.digits),
-            _fmt(row.median, row.digits),
-            _fmt(row.max, row.digits),
-        )
-    for reason, count in sorted(summary["failures"].items()):
-        t.add_row(f"failed: {reason}", f"{count} ({100 * count / max(n, 1):.1f} %)", "", "")
-    console.print(t)
 
 
 PolicyOpt = Annotated[
@@ -823,9 +733,8 @@ def evaluate(
     if as_json:
         sys.stdout.write(json.dumps(summary, indent=1) + "\n")
         return
-    _print_eval_summary(
-        summary, records, f"{t.name}: {policy}, {episodes} episodes, seed {seed}, {engine.describe()}"
-    )
+    title = f"{t.name}: {policy}, {episodes} episodes, seed {seed}, {engine.describe()}"
+    console.print(view.evaluation_table(summary, records, title))
     console.print(f"wrote {out}")
 
 
@@ -926,7 +835,7 @@ def sweep_offsets(
 
         n_cells = len(plan.cells)
         todo = n_cells - len(plan.complete_cells(done))
-        with _progress() as bar:
+        with view.progress_bar(err_console) as bar:
             tid = bar.add_task("sweep", total=todo * episodes_per_cell, status="")
             successes = 0
 
@@ -1083,42 +992,6 @@ study_app = typer.Typer(
 app.add_typer(study_app, name="study")
 
 
-def _print_study(study: Any, title: str) -> None:
-    from rich.table import Table
-
-    t = Table(title=title)
-    for col in (
-        "admittance period",
-        "success",
-        "unstable",
-        "recognition of contact",
-        "max |f_z − f̄_z|",
-        "mean |f_z − f̄_z|",
-        "ripple (rms)",
-        "execution time",
-    ):
-        t.add_column(col, justify="right")
-    for s in study.summaries():
-        rec = _fmt(s["recognition_mean_ms"], 0)
-        t.add_row(
-            f"{s['period_ms']:g} ms",
-            f"{s['successes']}/{s['episodes']}",
-            str(s["unstable"]),
-            f"{rec} ms ({s['recognised']}/{s['contacted']})" if rec != "—" else f"— (0/{s['contacted']})",
-            f"{_fmt(s['max_dev_mean_N'], 2)} N",
-            f"{_fmt(s['mean_dev_mean_N'], 2)} N",
-            f"{_fmt(s['ripple_rms_mean_N'], 3)} N",
-            f"{_fmt(s['mean_time_s'], 2)} s",
-        )
-    console.print(t)
-    console.print(
-        "recognition: true contact → first agent step with another stiffness (mean over the episodes "
-        "that switched / made contact); deviations: F/T f_z over [contact, end of search], mean over "
-        "episodes of each episode's max / mean; ripple: f_z minus its 50 ms moving mean (docs/study.md)",
-        markup=False,
-    )
-
-
 @study_app.command("sampling")
 @user_errors
 @backend_options
@@ -1176,7 +1049,7 @@ def study_sampling(
                 study_lib.METRIC_UNITS,
             )
 
-    with engine, _progress() as bar:
+    with engine, view.progress_bar(err_console) as bar:
         tid = bar.add_task("study", total=episodes * len(period_list), status="")
 
         def on_result(period: float, rec: Any) -> None:
@@ -1198,7 +1071,12 @@ def study_sampling(
     if as_json:
         sys.stdout.write(json.dumps(study_lib.study_json(study), indent=1) + "\n")
         return
-    _print_study(study, f"{t.name}: sampling study, {policy}, {episodes} episodes per period, seed {seed}")
+    console.print(
+        view.study_table(
+            study, f"{t.name}: sampling study, {policy}, {episodes} episodes per period, seed {seed}"
+        )
+    )
+    console.print(view.STUDY_NOTE, markup=False)
     if out is not None:
         console.print(f"wrote {out}")
 
