@@ -14,15 +14,11 @@ fingerprints of eab28f3 still apply), on ``tasks/peg-tilt.yaml`` (2°) and on
 from __future__ import annotations
 
 import argparse
-import hashlib
 import json
 import sys
 from pathlib import Path
 
-import numpy as np
-
-from stiffrl.agents.baselines import OraclePolicy, RandomPolicy
-from stiffrl.envs.insertion import InsertionEnv
+from stiffrl.testing.fingerprint import fingerprint
 
 ROOT = Path(__file__).resolve().parents[1]
 EPISODES = [
@@ -33,35 +29,13 @@ EPISODES = [
 ]
 
 
-def fingerprint(task: str, policy: str, seed: int) -> dict[str, str]:
-    env = InsertionEnv(str(ROOT / task), record=True)
-    pol = (OraclePolicy if policy == "oracle" else RandomPolicy)(env.task)
-    obs, info = env.reset(seed=seed)
-    pol.reset(np.random.default_rng(seed))
-    done = False
-    while not done:
-        obs, _, term, trunc, info = env.step(pol.act(obs, info))
-        done = term or trunc
-    h = hashlib.sha256()
-    for name, v in sorted(env.episode.trace.arrays().items()):
-        h.update(name.encode())
-        h.update(np.ascontiguousarray(v).tobytes())
-    summary = env.episode.summary.as_dict()
-    env.close()
-    return {
-        "trace": h.hexdigest(),
-        "summary": hashlib.sha256(repr(sorted(summary.items())).encode()).hexdigest(),
-        "success": str(summary.get("success")),
-    }
-
-
 def main() -> int:
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     g = ap.add_mutually_exclusive_group()
     g.add_argument("--write", type=Path, help="write the fingerprints to this JSON file")
     g.add_argument("--check", type=Path, help="compare with fingerprints written before; exit 1 on a change")
     args = ap.parse_args()
-    got = {f"{t}:{p}:{s}": fingerprint(t, p, s) for t, p, s in EPISODES}
+    got = {f"{t}:{p}:{s}": fingerprint(ROOT / t, p, s) for t, p, s in EPISODES}
     for key, fp in got.items():
         print(f"{key:32s} trace {fp['trace'][:16]}  summary {fp['summary'][:16]}  success {fp['success']}")
     if args.write:

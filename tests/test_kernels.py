@@ -247,27 +247,12 @@ def test_kernels_reject_bad_input_with_an_error_not_a_crash() -> None:
 
 
 _EPISODES = """
-import hashlib, json, sys
-import numpy as np
-from stiffrl.agents.baselines import OraclePolicy, RandomPolicy
-from stiffrl.envs.insertion import InsertionEnv
+import json
 from stiffrl.kernels import implementation
+from stiffrl.testing.fingerprint import fingerprint
 out = {"implementation": implementation()}
-for path, policy, seed in [("tasks/peg-tilt.yaml", OraclePolicy, 3), ("tasks/peg.yaml", RandomPolicy, 4)]:
-    env = InsertionEnv(path, record=True)
-    pol = policy(env.task)
-    obs, info = env.reset(seed=seed)
-    pol.reset(np.random.default_rng(seed))
-    done = False
-    while not done:
-        obs, _, term, trunc, info = env.step(pol.act(obs, info))
-        done = term or trunc
-    h = hashlib.sha256()
-    for _, v in sorted(env.episode.trace.arrays().items()):
-        h.update(np.ascontiguousarray(v).tobytes())
-    s = env.episode.summary.as_dict()
-    out[f"{path}:{policy.__name__}"] = [h.hexdigest(), repr(s)]
-    env.close()
+for path, policy, seed in [("tasks/peg-tilt.yaml", "oracle", 3), ("tasks/peg.yaml", "random", 4)]:
+    out[f"{path}:{policy}"] = fingerprint(path, policy, seed)
 print(json.dumps(out))
 """
 
@@ -290,7 +275,7 @@ def test_whole_episodes_are_bit_identical_with_and_without_the_kernels() -> None
     assert c.pop("implementation") == "c" and py.pop("implementation") == "python"
     assert c == py
     # the episodes did something: the oracle inserted, the random policy ran its course
-    assert "'success': True" in c["tasks/peg-tilt.yaml:OraclePolicy"][1]
+    assert c["tasks/peg-tilt.yaml:oracle"]["success"] == "True"
 
 
 #: The physics tests run once more without the kernels: the contact rigs, the gear, the robot, the env.

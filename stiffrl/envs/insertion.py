@@ -139,7 +139,8 @@ class InsertionEnv(gym.Env[np.ndarray, np.int64]):
             return None
         cell = self.episode.cell
         part = cell.part if cell.part >= 0 else None
-        return render_rgb(cell.client, cell.units, self._look_at(), self.camera, part_body=part)
+        target = np.asarray(cell.nominal_hole_top, dtype=float)  # the believed hole's top
+        return render_rgb(cell.client, cell.units, target, self.camera, part_body=part)
 
     def close(self) -> None:
         self.episode.close()
@@ -148,11 +149,6 @@ class InsertionEnv(gym.Env[np.ndarray, np.int64]):
     def _observation(self) -> np.ndarray:
         bound = self.task.state.bound
         return np.clip(self.episode.observation(self._obs), -bound, bound).astype(np.float32, copy=False)
-
-    def _look_at(self) -> np.ndarray:
-        ep = self.episode
-        hole = getattr(ep, "nominal_hole", None)
-        return np.asarray(hole if hole is not None else ep.cell.nominal_hole_top, dtype=float)
 
     def draw_options(self, options: dict[str, Any]) -> EpisodeOptions:
         """This episode's start offset, hole error and tilt: from ``options`` or the task."""
