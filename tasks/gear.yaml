@@ -44,7 +44,7 @@ stiffness:
       time_varying:
         - {row: rz, col: z, amplitude: 200.0, omega_rad_s: 6.283185307179586, phase_rad: 0.0}  # paper: 200·sin(ωt); ω = 2π rad/s is an assumption
       note: "teeth alignment: rocks the gear about z under the insertion force"
-  time_varying_clock: selection     # assumption: the paper's sin(ωt) does not say what t is; here the time since K5 was selected (so the rocking starts from 0 when the agent picks it), "episode" for episode time
+  time_varying_clock: episode       # assumption: the paper's sin(ωt) does not say what t is; here the controller's episode clock (the 1 kHz loop generates the sine from the episode start, K5 taps it when selected). With "selection" (the clock restarts at each switch to K5) ε-greedy exploration breaks the rocking: the oracle with its actions replaced at random with probability ε seated 8/8, 8/8, 4/8 at ε 0, 0.1, 0.3 (alignment 0.94, 1.36, 1.16 s) against 8/8, 8/8, 8/8 (0.87, 0.85, 0.88 s) on the episode clock (benchmarks/gear_exploration.py; README "Gear insertion")
   actions: [K1, K2, K3, K4, K5]
 
 trajectory:
@@ -58,7 +58,7 @@ termination:
   success_depth_mm: 12.8            # assumption: seated = the gear's bottom face within 0.2 mm of the seat (13 mm below the shaft top); success also needs the teeth meshed (yaw within 1° of a meshing yaw)
 
 dqn:
-  eval_every_episodes: 50           # assumption: a gear episode costs ≈2× a peg episode; fewer, smaller greedy evaluations
+  eval_every_episodes: 25           # assumption: as the peg task's; a gear episode costs ≈2× a peg episode, so smaller greedy evaluations
   eval_episodes: 10
 
 oracle:

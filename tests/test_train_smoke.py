@@ -41,6 +41,12 @@ def test_smoke_training_run_is_real_and_deterministic(tmp_path: Path) -> None:
     assert np.all(eps["steps"] >= 1)
     assert np.all(eps["action_counts"].sum(axis=1) == eps["steps"])
     assert eps["env_steps"][-1] == eps["steps"].sum()
+    # where each episode ended: the phase reached agrees with success, and a success is deep in the hole
+    reached, ok = eps["reached"], eps["success"].astype(bool)
+    assert set(reached.tolist()) <= {0.0, 1.0, 2.0, 3.0, 4.0}
+    assert np.array_equal(reached == 4, ok)
+    assert np.all(eps["final_depth_mm"][ok] >= 10.0)  # peg-smoke's success depth
+    assert np.all(eps["final_lateral_mm"][ok] < 1.0)
     assert len(log.evals()["episode"]) >= 2  # every 2 episodes
     policy = load_policy(a / "best.pt", expect_obs_dim=8, expect_n_actions=4)
     assert policy.act(np.zeros(8, dtype=np.float32), {}) in range(4)

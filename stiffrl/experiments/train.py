@@ -744,10 +744,33 @@ NORMALISATION = (
 
 
 def _peak_columns(info: dict[str, Any]) -> dict[str, Any]:
-    return {
-        "peak_force_N": float(info.get("peak_force_N", float("nan"))),
-        "peak_torque_Nm": float(info.get("peak_torque_Nm", float("nan"))),
+    """The log's extra columns: the peaks, and where the episode ended (what a failing run does).
+
+    ``reached``: 0 no contact, 1 contact, 2 search done, 3 inserted (gear: on the tooth face), 4
+    success. ``final_depth_mm``: the part's tip below the true hole's (shaft's) top at the end;
+    ``final_lateral_mm``: its distance from the true axis; ``mesh_error_deg`` (gear tasks): the yaw
+    left to the nearest meshing yaw.
+    """
+    nan = float("nan")
+    marks = (
+        bool(info.get("contact")),
+        info.get("t_search_end") is not None,
+        info.get("t_insert_end") is not None,
+        bool(info.get("success")),
+    )
+    reached = max((i + 1 for i, hit in enumerate(marks) if hit), default=0)
+    rel = info.get("part_tip_rel_hole_m")
+    cols = {
+        "peak_force_N": float(info.get("peak_force_N", nan)),
+        "peak_torque_Nm": float(info.get("peak_torque_Nm", nan)),
+        "reached": float(reached),
+        "final_depth_mm": nan if rel is None else -1e3 * float(rel[2]),
+        "final_lateral_mm": nan if rel is None else 1e3 * math.hypot(float(rel[0]), float(rel[1])),
     }
+    if "mesh_error_deg" in info:
+        m = info["mesh_error_deg"]
+        cols["mesh_error_deg"] = nan if m is None else float(m)
+    return cols
 
 
 def train_task(

@@ -70,7 +70,7 @@ def test_manifest_carries_k5s_time_varying_terms() -> None:
     (term,) = k5["time_varying"]
     assert (term["row_axis"], term["col_axis"], term["amplitude"]) == ("rz", "z", 200.0)
     assert term["omega_rad_s"] == pytest.approx(2 * np.pi)
-    assert m["time_varying_clock"] == "selection"
+    assert m["time_varying_clock"] == task.stiffness.time_varying_clock == "episode"  # gear.yaml's, issue 18
     assert all(a["time_varying"] == [] for a in m["actions"][:4])
     action = bl.Action(4, "K5", np.array(k5["K"]), ((5, 2, 200.0, 2 * np.pi, 0.0),), np.eye(6))
     k_tv = resolve_stiffness_set(task.stiffness)["K5"]
