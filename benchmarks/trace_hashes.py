@@ -8,7 +8,8 @@ the commit before (``--write FILE``), then check the commit after against them (
 
 The episodes: the oracle on ``tasks/peg-paper-kr50.yaml`` (0°, the default before issue 15, so the
 fingerprints of eab28f3 still apply), on ``tasks/peg-tilt.yaml`` (2°) and on
-``tasks/gear.yaml``, and a random policy on ``tasks/peg-paper-kr50.yaml`` (every action, bore and top face).
+``tasks/gear-selection-clock.yaml`` (the gear task before issue 18 moved K5's sine to the episode
+clock; the file's key was ``tasks/gear.yaml`` before, the same episode), and a random policy on ``tasks/peg-paper-kr50.yaml`` (every action, bore and top face).
 """
 
 from __future__ import annotations
@@ -24,7 +25,7 @@ ROOT = Path(__file__).resolve().parents[1]
 EPISODES = [
     ("tasks/peg-paper-kr50.yaml", "oracle", 11),
     ("tasks/peg-tilt.yaml", "oracle", 3),
-    ("tasks/gear.yaml", "oracle", 5),
+    ("tasks/gear-selection-clock.yaml", "oracle", 5),
     ("tasks/peg-paper-kr50.yaml", "random", 4),
 ]
 
