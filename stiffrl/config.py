@@ -590,11 +590,17 @@ class StateConfig(_Model):
 
 
 class RewardConfig(_Model):
-    """r = 1 − t/K on success, ``failure`` on failure, ``step_cost`` (≤ 0) otherwise."""
+    """r = 1 − t/K on success, ``failure`` on failure, ``step_cost`` (≤ 0) otherwise.
+
+    ``force_cost_per_N`` (not the paper's; default 0, off): the episode's last reward also loses
+    that much per newton by which its peak 10 ms-mean contact force exceeded ``force_soft_limit_N``.
+    """
 
     horizon_K: int = Field(500, ge=1)
     failure: FiniteFloat = -1.0
     step_cost: FiniteFloat = Field(0.0, le=0.0)
+    force_cost_per_N: FiniteFloat = Field(0.0, ge=0.0)
+    force_soft_limit_N: PositiveFloat = 10.0
 
 
 class TerminationConfig(_Model):

@@ -9,6 +9,9 @@ from stiffrl.envs.episode import EpisodeSummary
 def step_reward(cfg: RewardConfig, summary: EpisodeSummary, done: bool) -> float:
     """The paper's sparse reward: 1 − t/K on success, ``failure`` on failure, else ``step_cost``.
 
+    With ``force_cost_per_N`` > 0 the last reward also pays for the episode's peak 10 ms-mean force
+    above ``force_soft_limit_N`` (N), whatever the outcome.
+
     Args:
         cfg: the task's reward section.
         summary: the episode state after this step (``steps`` = t, agent steps taken).
@@ -16,6 +19,7 @@ def step_reward(cfg: RewardConfig, summary: EpisodeSummary, done: bool) -> float
     """
     if not done:
         return float(cfg.step_cost)
-    if summary.success:
-        return 1.0 - summary.steps / cfg.horizon_K
-    return float(cfg.failure)
+    r = 1.0 - summary.steps / cfg.horizon_K if summary.success else float(cfg.failure)
+    if cfg.force_cost_per_N:
+        r -= cfg.force_cost_per_N * max(0.0, summary.peak_force_N - cfg.force_soft_limit_N)
+    return r
