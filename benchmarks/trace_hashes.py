@@ -9,7 +9,8 @@ the commit before (``--write FILE``), then check the commit after against them (
 The episodes: the oracle on ``tasks/peg-paper-kr50.yaml`` (0°, the default before issue 15, so the
 fingerprints of eab28f3 still apply), on ``tasks/peg-tilt.yaml`` (2°) and on
 ``tasks/gear-selection-clock.yaml`` (the gear task before issue 18 moved K5's sine to the episode
-clock; the file's key was ``tasks/gear.yaml`` before, the same episode), and a random policy on ``tasks/peg-paper-kr50.yaml`` (every action, bore and top face).
+clock; the file's key was ``tasks/gear.yaml`` before, the same episode), and a random policy on
+``tasks/peg-paper-kr50.yaml`` (every action, bore and top face).
 """
 
 from __future__ import annotations

@@ -97,8 +97,10 @@ def test_reward_function() -> None:
     assert step_reward(cost, EpisodeSummary(steps=3), False) == -0.01
     # the force cost: the last reward pays 0.1 per N of the peak above 10 N, whatever the outcome
     force = RewardConfig(force_cost_per_N=0.1, force_soft_limit_N=10.0)
-    assert step_reward(force, EpisodeSummary(success=True, steps=100, peak_force_N=9.0), True) == pytest.approx(0.8)
-    assert step_reward(force, EpisodeSummary(success=True, steps=100, peak_force_N=13.0), True) == pytest.approx(0.5)
+    ok = EpisodeSummary(success=True, steps=100, peak_force_N=9.0)
+    assert step_reward(force, ok, True) == pytest.approx(0.8)
+    ok.peak_force_N = 13.0
+    assert step_reward(force, ok, True) == pytest.approx(0.5)
     assert step_reward(force, EpisodeSummary(steps=100, peak_force_N=12.0), True) == pytest.approx(-1.2)
     assert step_reward(force, EpisodeSummary(steps=3, peak_force_N=30.0), False) == 0.0
     with pytest.raises(ValueError):
