@@ -193,6 +193,43 @@ class SurfaceSolverConfig(_Model):
     enable_sat: bool = False
 
 
+class ChamferEndZone(_Model):
+    """Sub-steps while the circle where the part's tip chamfer ends crosses the hole's top face.
+
+    There the part's support passes from the chamfer cone to the cylinder: released from the whole
+    preload, the part falls and swings into the wall within one 1 ms step before Bullet has a contact
+    point for its side (docs/physics.md, "Sub-steps where the step matters"). The zone holds while the
+    highest point of that circle is less than ``below_mm`` under the top face and its lowest point
+    less than ``above_mm`` over it (the true pose; a tilt widens the span by r·sin θ).
+    """
+
+    substeps: int = Field(..., ge=2, le=100, description="Bullet sub-steps per 1 ms step in the zone")
+    above_mm: NonNegFloat = 0.1
+    below_mm: NonNegFloat = 0.3
+
+
+class RimZone(_Model):
+    """Sub-steps while the edge of the part's tip face passes the bore's rim: the tip centre within
+    ``band_mm`` of the distance from the hole axis where the tip face's edge meets the rim (bore
+    radius − tip-face radius) and less than ``depth_mm`` below the top face. There the part drops off
+    its last support on the top face onto its chamfer."""
+
+    substeps: int = Field(..., ge=2, le=100, description="Bullet sub-steps per 1 ms step in the zone")
+    band_mm: NonNegFloat = 0.15
+    depth_mm: NonNegFloat = 0.1
+
+
+class SubstepZonesConfig(_Model):
+    """Finer physics steps where the 1 ms step lets the part overlap the hole, the full step elsewhere.
+
+    Decided every tick from the part's true pose relative to the true hole (deterministic); a tick in
+    several zones takes the largest count. Peg-in-hole tasks only.
+    """
+
+    chamfer_end: ChamferEndZone | None = None
+    rim: RimZone | None = None
+
+
 class PhysicsConfig(_Model):
     """Bullet settings. Lengths are SI; the simulator converts them to its own unit.
 
@@ -217,6 +254,14 @@ class PhysicsConfig(_Model):
         None, description="Bullet's separating-axis convex test (null: the measured default, on)"
     )
     substeps: int = Field(1, ge=1, le=100)
+    substep_zones: SubstepZonesConfig | None = Field(
+        None,
+        description=(
+            "sub-steps in the zones where the 1 ms step lets the part overlap the hole (the chamfer's "
+            "end crossing the top face, the tip face's edge passing the rim), the full step elsewhere; "
+            "null: the same step throughout (substeps)"
+        ),
+    )
     contact_stiffness_N_per_m: PositiveFloat | None = Field(
         None, description="finite (soft) contact stiffness of the hole; null: rigid contact"
     )
@@ -226,6 +271,11 @@ class PhysicsConfig(_Model):
     def _soft_contact(self) -> PhysicsConfig:
         if (self.contact_stiffness_N_per_m is None) != (self.contact_damping_Ns_per_m is None):
             raise ValueError("give both contact_stiffness_N_per_m and contact_damping_Ns_per_m, or neither")
+        if self.substep_zones is not None and self.substeps != 1:
+            raise ValueError(
+                "physics.substep_zones: the zones give their own sub-step counts; "
+                f"leave physics.substeps at 1 (got {self.substeps})"
+            )
         return self
 
 
@@ -845,6 +895,10 @@ class Task(_Model):
                 raise ValueError(f"position.stiffness: no matrix named {self.position.stiffness!r}")
         if self.spiral.stiffness not in self.stiffness.matrices:
             raise ValueError(f"spiral.stiffness: no matrix named {self.spiral.stiffness!r}")
+        if self.physics.substep_zones is not None and self.geometry.kind != "peg_in_hole":
+            raise ValueError(
+                f"physics.substep_zones: zones are defined for peg_in_hole geometry, not {self.geometry.kind!r}"
+            )
         names = self.action_names
         if "safe_action" in self.deploy.model_fields_set and self.deploy.safe_action not in names:
             raise ValueError(

@@ -110,6 +110,9 @@ class EpisodeSummary:
     max_penetration_geometric_m: float | None = None
     switches: int = 0
     detail: str = ""
+    #: ticks whose physics step ran sub-stepped by the task's ``physics.substep_zones`` (``None``:
+    #: the task has no zones; left out of :meth:`as_dict` then)
+    substep_ticks: int | None = None
 
     @property
     def search_time_s(self) -> float | None:
@@ -142,7 +145,7 @@ class EpisodeSummary:
 
     def as_dict(self) -> dict[str, object]:
         """Plain dict (JSON-friendly) including the derived phase times."""
-        d = {k: v for k, v in self.__dict__.items()}
+        d = {k: v for k, v in self.__dict__.items() if not (k == "substep_ticks" and v is None)}
         d["search_time_s"] = self.search_time_s
         d["insert_time_s"] = self.insert_time_s
         d["align_time_s"] = self.align_time_s
@@ -226,6 +229,8 @@ class Episode:
         self._success_lateral = term.success_lateral_mm * 1e-3
         self._lateral_limit = term.lateral_limit_mm * 1e-3
         self._surface_radius = self.cell.surface_radius_m(SURFACE_MARGIN_M)
+        #: pose-scheduled sub-steps (``physics.substep_zones``), ``None`` without zones
+        self._substeps = self.cell.substep_schedule()
         #: gear tasks: the depth that ends the insertion (the tooth face); the alignment follows
         self.insert_depth_m: float | None = self.cell.insert_depth_m
         self._tv_from_selection = task.stiffness.time_varying_clock == "selection"
@@ -245,6 +250,8 @@ class Episode:
         task = self.task
         self.options = options
         self.summary = EpisodeSummary()
+        if self._substeps is not None:
+            self.summary.substep_ticks = 0
         self.done = False
         self.t = 0.0
         self.tick = 0
@@ -476,9 +483,18 @@ class Episode:
             s.peak_torque_Nm = m_mean
         if f_raw > s.peak_force_raw_N:
             s.peak_force_raw_N = f_raw
-        part_tip = cell.part_tip_xyz()
         hx, hy, hz = self._hole_xyz
-        rx, ry, rz = part_tip[0] - hx, part_tip[1] - hy, part_tip[2] - hz
+        schedule = self._substeps
+        if schedule is None:
+            part_tip = cell.part_tip_xyz()
+            rx, ry, rz = part_tip[0] - hx, part_tip[1] - hy, part_tip[2] - hz
+        else:
+            if cell.stepped_substeps > 1:
+                s.substep_ticks += 1  # type: ignore[operator]
+            tx, ty, tz, axis_z = cell.part_tip_axis_z()
+            part_tip = (tx, ty, tz)
+            rx, ry, rz = tx - hx, ty - hy, tz - hz
+            cell.set_substeps(schedule.substeps(rx, ry, rz, axis_z))
         lateral_true = math.hypot(rx, ry)
         cell.set_surface_contact(rz > -SURFACE_DEPTH_M and lateral_true > self._surface_radius)
         contact = self._zero6

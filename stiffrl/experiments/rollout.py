@@ -265,6 +265,7 @@ def summarise(records: Sequence[EpisodeRecord]) -> dict[str, Any]:
         "max_penetration_geometric_um": (max(geometric) * 1e6) if geometric else None,
         "failures": failures,
         **_watchdog_totals(rows),
+        **_substep_totals(rows),
         "results": [_jsonable(r) for r in rows],
     }
 
@@ -275,6 +276,15 @@ def _watchdog_totals(rows: list[dict[str, Any]]) -> dict[str, int]:
     if not any("watchdog_events" in r for r in rows):
         return {}
     return {k: sum(int(r.get(k, 0)) for r in rows) for k in keys}
+
+
+def _substep_totals(rows: list[dict[str, Any]]) -> dict[str, Any]:
+    """Tasks with ``physics.substep_zones``: the ticks that ran sub-stepped, in all and per episode
+    (absent for other tasks)."""
+    counted = [int(r["substep_ticks"]) for r in rows if r.get("substep_ticks") is not None]
+    if not counted:
+        return {}
+    return {"substep_ticks": sum(counted), "mean_substep_ticks": statistics.fmean(counted)}
 
 
 def _jsonable(row: dict[str, Any]) -> dict[str, Any]:

@@ -21,7 +21,8 @@ Layout, schema version 1 (documented in the README, "Results files")::
 Optional /summary columns, present only when some episode has them: align_time_s, t_align_end_s and
 mesh_error_deg (the drawn fixed-gear phase, degrees) (gear tasks),
 watchdog_events, watchdog_late and watchdog_lost (int32; ``--policy tcp://``: the controller's
-watchdog, docs/protocol.md), and in sweep files cell_ix, cell_iy (int32) and episode_index (int64).
+watchdog, docs/protocol.md), substep_ticks (int32; tasks with ``physics.substep_zones``: the ticks
+whose physics step ran sub-stepped, docs/physics.md), and in sweep files cell_ix, cell_iy (int32) and episode_index (int64).
 
 A **sweep** file (``kind = "sweep"``, same format and schema version) is a results file without
 traces, plus the grid (``docs/results-files.md``)::
@@ -94,6 +95,7 @@ OPTIONAL_SUMMARY_FIELDS: dict[str, Any] = {
     "watchdog_events": np.int32,
     "watchdog_late": np.int32,
     "watchdog_lost": np.int32,
+    "substep_ticks": np.int32,
 }
 """/summary columns written only when some episode has the key (NaN or −1 where another lacks it)."""
 

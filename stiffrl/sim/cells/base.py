@@ -27,6 +27,7 @@ from stiffrl.sim import world
 from stiffrl.sim._bullet import p
 from stiffrl.sim.grasp import CompliantGrasp, GraspParams
 from stiffrl.sim.robot import HOME_Q, ToolSpec, XArm6
+from stiffrl.sim.substeps import SubstepSchedule
 from stiffrl.sim.units import Units
 
 #: Rotation of the part's frame (tip origin, z toward the grasp) in the tool frame (z out of the
@@ -93,6 +94,8 @@ class AssemblyCell(ABC):
             full if surface is None else (surface.solver_iterations, surface.enable_sat),
         )
         self._surface = False
+        #: Bullet sub-steps the next step takes (:meth:`set_substeps`) and the last step took
+        self._substeps = self._stepped_substeps = max(1, self.settings.num_sub_steps)
         self._build_robot()
         self.chain: SerialChain = self.robot.chain
         self._q = np.zeros(6)
@@ -152,6 +155,7 @@ class AssemblyCell(ABC):
         p.resetSimulation(physicsClientId=c)
         world.apply_settings(c, self.settings)
         self._surface = False
+        self._substeps = self._stepped_substeps = max(1, self.settings.num_sub_steps)
         self.robot.reload()
         self.hole_top = np.asarray(hole_top, dtype=float)
         self._build_fixture()
@@ -203,6 +207,35 @@ class AssemblyCell(ABC):
         """Advance the simulator by one controller period with nothing applied (the bare step that
         :meth:`step` ends with; ``stiffrl bench`` times this method of one cell)."""
         p.stepSimulation(self.client)
+        self._stepped_substeps = self._substeps
+
+    @property
+    def stepped_substeps(self) -> int:
+        """Bullet sub-steps the last step took (1: one whole step)."""
+        return self._stepped_substeps
+
+    def set_substeps(self, n: int) -> None:
+        """Take ``n`` Bullet sub-steps (of the controller period / ``n``) per step from the next step
+        on (1: one whole step). The pose-scheduled mode (``physics.substep_zones``) calls it every
+        tick; ``setPhysicsEngineParameter`` runs only on a change. Forces applied before a step (the
+        grasp spring, the joint torques) are held over its sub-steps, as over a whole step."""
+        if n == self._substeps:
+            return
+        self._substeps = n
+        p.setPhysicsEngineParameter(numSubSteps=n if n > 1 else 0, physicsClientId=self.client)
+
+    def substep_schedule(self) -> SubstepSchedule | None:
+        """The task's ``physics.substep_zones`` for this cell's geometry (``None`` when unset)."""
+        if self.task.physics.substep_zones is not None:
+            raise TaskError(f"physics.substep_zones: not defined for a {type(self).__name__}")
+        return None
+
+    def part_tip_axis_z(self) -> tuple[float, float, float, float]:
+        """:meth:`part_tip_xyz` and the z component of the part's axis (cos of its tilt)."""
+        (px, py, pz), (x, y, z, w) = p.getBasePositionAndOrientation(self.part, self.client)
+        inv, c = 1.0 / self.units.length, self.com_from_tip
+        ax, ay, az = 2.0 * (x * z + w * y), 2.0 * (y * z - w * x), 1.0 - 2.0 * (x * x + y * y)
+        return px * inv - c * ax, py * inv - c * ay, pz * inv - c * az, az
 
     def strip_to_arm(self) -> None:
         """Remove the part and the fixture, leaving the arm (``stiffrl bench``'s bare step); the

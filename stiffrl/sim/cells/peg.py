@@ -11,6 +11,7 @@ from stiffrl.sim import scene
 from stiffrl.sim._bullet import p
 from stiffrl.sim.bodies import get_tip_pose
 from stiffrl.sim.cells.base import AssemblyCell
+from stiffrl.sim.substeps import SubstepSchedule
 
 
 class PegCell(AssemblyCell):
@@ -49,6 +50,14 @@ class PegCell(AssemblyCell):
         (plus ``margin_m``): where the episode may use the top-face solver settings."""
         peg = self.peg_geometry
         return self.hole_geometry.radius_m - (peg.radius_m - peg.tip_chamfer_m) + margin_m
+
+    def substep_schedule(self) -> SubstepSchedule | None:
+        """The task's ``physics.substep_zones`` for this peg and bore (``None`` when unset)."""
+        cfg = self.task.physics.substep_zones
+        if cfg is None:
+            return None
+        peg = self.peg_geometry
+        return SubstepSchedule.from_config(cfg, peg.radius_m, peg.tip_chamfer_m, self.hole_geometry.radius_m)
 
     def part_in_place(self) -> bool:
         """Besides depth and lateral position, is the part where success needs it? (The peg: always.)"""
@@ -105,8 +114,9 @@ class PegCell(AssemblyCell):
     def contact_wrench(self, about: np.ndarray) -> tuple[np.ndarray, int, float]:
         """True contact wrench of the hole block on the peg about ``about`` (N, Nm), the number of
         contact points and the deepest reported penetration (m)."""
+        sub = self.stepped_substeps
         return contact_mod.contact_wrench(
-            self.client, self.part, self.fixture, about, self.units, self.settings.num_sub_steps
+            self.client, self.part, self.fixture, about, self.units, sub if sub > 1 else 0
         )
 
     def geometric_overlap(self, n_samples: int = 240) -> float:

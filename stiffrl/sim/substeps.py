@@ -1,0 +1,69 @@
+"""Pose-scheduled sub-steps: how many Bullet sub-steps the next 1 ms step takes, from the part's pose.
+
+At the default 1 ms step the part overlaps the hole by tens of µm in a few one-step events at the
+bore's mouth (docs/physics.md, "Sub-steps where the step matters"): where the chamfer's end crosses
+the top face (the part, released from its preload, falls into the wall before Bullet has a contact
+point for its side) and where the tip face's edge passes the rim. :class:`SubstepSchedule` names
+those zones in terms of the part's true pose relative to the true hole; the episode asks it every
+tick and the cell switches Bullet's ``numSubSteps`` when the answer changes. Plain arithmetic on
+floats, no simulator: the schedule is tested on poses alone.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+from stiffrl.config import SubstepZonesConfig
+
+
+@dataclass(frozen=True)
+class SubstepSchedule:
+    """The zones of one peg-in-hole geometry and their sub-step counts (lengths in m).
+
+    Attributes:
+        peg_radius_m: the peg's radius r.
+        tip_chamfer_m: the axial length c of its tip chamfer (45°: also its radial size).
+        rim_radius_m: the tip centre's distance from the hole axis at which the tip face's edge meets
+            the bore's rim: bore radius (across flats / 2) − (r − c).
+        chamfer_end: ``(substeps, above_m, below_m)`` or ``None`` (:class:`~stiffrl.config.ChamferEndZone`).
+        rim: ``(substeps, band_m, depth_m)`` or ``None`` (:class:`~stiffrl.config.RimZone`).
+    """
+
+    peg_radius_m: float
+    tip_chamfer_m: float
+    rim_radius_m: float
+    chamfer_end: tuple[int, float, float] | None
+    rim: tuple[int, float, float] | None
+
+    @classmethod
+    def from_config(
+        cls, cfg: SubstepZonesConfig, peg_radius_m: float, tip_chamfer_m: float, hole_radius_m: float
+    ) -> SubstepSchedule:
+        """The schedule of a task's ``physics.substep_zones`` for a peg (radius, chamfer) and a bore
+        (inscribed radius), all in m."""
+        ce, rim = cfg.chamfer_end, cfg.rim
+        return cls(
+            peg_radius_m=peg_radius_m,
+            tip_chamfer_m=tip_chamfer_m,
+            rim_radius_m=hole_radius_m - (peg_radius_m - tip_chamfer_m),
+            chamfer_end=None if ce is None else (ce.substeps, ce.above_mm * 1e-3, ce.below_mm * 1e-3),
+            rim=None if rim is None else (rim.substeps, rim.band_mm * 1e-3, rim.depth_mm * 1e-3),
+        )
+
+    def substeps(self, rx: float, ry: float, rz: float, axis_z: float) -> int:
+        """Sub-steps for the next step (1: the plain step) with the part's tip centre at (rx, ry, rz)
+        (m, from the centre of the hole's top face, z up) and its axis' world z component ``axis_z``
+        (cos of the tilt)."""
+        n = 1
+        ce = self.chamfer_end
+        if ce is not None:
+            # the circle where the chamfer ends: centre c along the axis, radius r, tilted by the axis
+            end_z = rz + self.tip_chamfer_m * axis_z
+            half = self.peg_radius_m * math.sqrt(max(0.0, 1.0 - axis_z * axis_z))
+            if end_z + half > -ce[2] and end_z - half < ce[1]:
+                n = ce[0]
+        rim = self.rim
+        if rim is not None and rz > -rim[2] and abs(math.hypot(rx, ry) - self.rim_radius_m) <= rim[1]:
+            n = max(n, rim[0])
+        return n
