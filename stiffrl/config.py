@@ -897,7 +897,8 @@ class Task(_Model):
             raise ValueError(f"spiral.stiffness: no matrix named {self.spiral.stiffness!r}")
         if self.physics.substep_zones is not None and self.geometry.kind != "peg_in_hole":
             raise ValueError(
-                f"physics.substep_zones: zones are defined for peg_in_hole geometry, not {self.geometry.kind!r}"
+                "physics.substep_zones: zones are defined for peg_in_hole geometry, "
+                f"not {self.geometry.kind!r}"
             )
         names = self.action_names
         if "safe_action" in self.deploy.model_fields_set and self.deploy.safe_action not in names:

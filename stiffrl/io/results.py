@@ -22,7 +22,8 @@ Optional /summary columns, present only when some episode has them: align_time_s
 mesh_error_deg (the drawn fixed-gear phase, degrees) (gear tasks),
 watchdog_events, watchdog_late and watchdog_lost (int32; ``--policy tcp://``: the controller's
 watchdog, docs/protocol.md), substep_ticks (int32; tasks with ``physics.substep_zones``: the ticks
-whose physics step ran sub-stepped, docs/physics.md), and in sweep files cell_ix, cell_iy (int32) and episode_index (int64).
+whose physics step ran sub-stepped, docs/physics.md), and in sweep files cell_ix, cell_iy (int32)
+and episode_index (int64).
 
 A **sweep** file (``kind = "sweep"``, same format and schema version) is a results file without
 traces, plus the grid (``docs/results-files.md``)::
