@@ -1,0 +1,164 @@
+"""Pose-scheduled sub-steps (``physics.substep_zones``): which poses sub-step, and what Bullet does
+with a sub-step count switched between two steps."""
+
+from __future__ import annotations
+
+import math
+from pathlib import Path
+
+import pybullet as p
+import pytest
+import yaml
+
+from stiffrl.config import (
+    ChamferEndZone,
+    RimZone,
+    SubstepZonesConfig,
+    TaskError,
+    load_task,
+    task_from_yaml_text,
+)
+from stiffrl.sim import world
+from stiffrl.sim.substeps import SubstepSchedule
+from stiffrl.sim.units import Units
+
+TASKS = Path(__file__).resolve().parents[2] / "tasks"
+
+# tasks/peg.yaml's peg and bore: r = 5.025 mm, chamfer 0.5 mm, bore 10.07 mm across flats
+R_PEG, CHAMFER, R_HOLE = 5.025e-3, 0.5e-3, 5.035e-3
+RIM = R_HOLE - (R_PEG - CHAMFER)  # 0.51 mm: the tip face's edge on the rim
+
+
+def schedule(chamfer_end: bool = True, rim: bool = True) -> SubstepSchedule:
+    cfg = SubstepZonesConfig(
+        chamfer_end=ChamferEndZone(substeps=10, above_mm=0.1, below_mm=0.3) if chamfer_end else None,
+        rim=RimZone(substeps=3, band_mm=0.15, depth_mm=0.1) if rim else None,
+    )
+    return SubstepSchedule.from_config(cfg, R_PEG, CHAMFER, R_HOLE)
+
+
+def test_the_rim_radius_is_where_the_tip_face_edge_meets_the_bore() -> None:
+    assert schedule().rim_radius_m == pytest.approx(0.51e-3, abs=1e-12)
+
+
+@pytest.mark.parametrize(
+    ("depth_mm", "expected"),
+    [
+        (-1.0, 1),  # above the hole: the chamfer end 1.5 mm over the top face
+        (0.0, 1),  # tip centre at the top face, centred: the chamfer end 0.5 mm up (> 0.1)
+        (0.39, 1),  # chamfer end 0.11 mm up
+        (0.41, 10),  # 0.09 mm up: the rim is about to pass onto the cylinder
+        (0.5, 10),  # the chamfer end at the top face
+        (0.79, 10),  # 0.29 mm down
+        (0.81, 1),  # 0.31 mm down: the side is on the wall, the plain step again
+        (5.0, 1),  # deep in the bore
+    ],
+)
+def test_an_upright_centred_peg_sub_steps_only_while_its_chamfer_end_crosses_the_top_face(
+    depth_mm: float, expected: int
+) -> None:
+    assert schedule().substeps(0.0, 0.0, -depth_mm * 1e-3, 1.0) == expected
+
+
+def test_a_tilt_widens_the_chamfer_end_zone_by_r_sin_theta() -> None:
+    """The circle where the chamfer ends spans ±r·sin θ in height: at 2° ±0.175 mm. Its centre 0.4 mm
+    below the top face is out of the zone upright (highest point −0.4 < −0.3 mm) and in it at 2°
+    (highest point −0.225 mm)."""
+    s = schedule(rim=False)
+    rz = -(0.4e-3 + CHAMFER)  # tip centre depth such that the chamfer end's centre is 0.4 mm down
+    assert s.substeps(0.0, 0.0, rz, 1.0) == 1
+    az = math.cos(math.radians(2.0))
+    # the end's centre moves up by c·(1 − cos θ) = 0.15 µm: immaterial here
+    assert s.substeps(0.0, 0.0, rz, az) == 10
+    assert s.substeps(0.0, 0.0, rz, math.cos(math.radians(0.5))) == 1  # ±0.044 mm: not enough
+
+
+@pytest.mark.parametrize(
+    ("lateral_mm", "depth_mm", "expected"),
+    [
+        (0.51, 0.0, 3),  # tip face edge on the rim
+        (0.64, 0.02, 3),  # within the band (0.15 mm), just below the top face
+        (0.37, 0.09, 3),
+        (0.67, 0.0, 1),  # beyond the band: the tip face rests on the top face
+        (0.34, 0.0, 1),  # inside: the chamfer is on the rim, not yet at its end
+        (0.51, 0.11, 1),  # deeper than depth_mm
+        (3.0, 0.0, 1),  # sliding on the top face during the search
+        (0.51, -0.5, 3),  # above the rim, about to land on it
+    ],
+)
+def test_the_rim_zone_is_a_band_about_the_rim_radius_near_the_top_face(
+    lateral_mm: float, depth_mm: float, expected: int
+) -> None:
+    s = schedule(chamfer_end=False)
+    a = lateral_mm * 1e-3 / math.sqrt(2.0)
+    assert s.substeps(a, -a, -depth_mm * 1e-3, 1.0) == expected
+
+
+def test_a_pose_in_both_zones_takes_the_larger_count_and_no_zone_means_one_step() -> None:
+    # a tilted peg whose chamfer end reaches the top face while its tip face edge is at the rim
+    rz = -0.05e-3
+    az = math.cos(math.radians(5.0))  # ±0.44 mm: the chamfer end's lowest point 0.01 mm down
+    both = schedule()
+    assert both.substeps(RIM, 0.0, rz, az) == 10
+    assert schedule(chamfer_end=False).substeps(RIM, 0.0, rz, az) == 3
+    assert schedule(chamfer_end=False, rim=False).substeps(RIM, 0.0, rz, az) == 1
+
+
+def _peg_dict() -> dict:
+    return yaml.safe_load((TASKS / "peg.yaml").read_text())
+
+
+def task_from_dict(raw: dict):  # type: ignore[no-untyped-def]
+    return task_from_yaml_text(yaml.safe_dump(raw))
+
+
+def test_zones_need_the_plain_global_step_and_a_peg_task() -> None:
+    raw = _peg_dict()
+    raw["physics"]["substep_zones"] = {"rim": {"substeps": 3}}
+    assert task_from_dict(raw).physics.substep_zones.rim.band_mm == 0.15  # type: ignore[union-attr]
+    raw["physics"]["substeps"] = 3
+    with pytest.raises(TaskError, match="substep_zones"):
+        task_from_dict(raw)
+    raw["physics"]["substeps"] = 1
+    raw["physics"]["substep_zones"] = {"rim": {"substeps": 1}}
+    with pytest.raises(TaskError, match="substeps"):
+        task_from_dict(raw)
+    gear = load_task(TASKS / "gear.yaml").model_dump(mode="json")
+    gear["physics"]["substeps"] = 1
+    gear["physics"]["substep_zones"] = {"rim": {"substeps": 3}}
+    with pytest.raises(TaskError, match="peg_in_hole"):
+        task_from_dict(gear)
+
+
+@pytest.mark.parametrize("n", [3, 10])
+def test_a_sub_step_count_switched_between_steps_takes_n_steps_and_holds_the_applied_force(n: int) -> None:
+    """What the mode relies on: ``numSubSteps`` set between two steps makes the next step n
+    semi-implicit Euler steps of dt/n (a body accelerated at a from rest moves a·dt²·(n+1)/(2n),
+    against a·dt² for one step), with a force applied before the step acting in every sub-step, and
+    0 switches back to one whole step."""
+    s = world.PhysicsSettings()
+    u: Units = s.units
+    c = world.connect(s)
+    try:
+        shape = p.createCollisionShape(p.GEOM_SPHERE, radius=5.0, physicsClientId=c)
+        body = p.createMultiBody(0.1, shape, basePosition=[0, 0, 1000.0], physicsClientId=c)
+        p.changeDynamics(body, -1, linearDamping=0, angularDamping=0, maxJointVelocity=1e5, physicsClientId=c)
+        dt, g = s.time_step_s, 9.81
+
+        def step_from_rest(sub: int, lift_N: float) -> float:
+            p.resetBasePositionAndOrientation(body, [0, 0, 1000.0], [0, 0, 0, 1], physicsClientId=c)
+            p.resetBaseVelocity(body, [0, 0, 0], [0, 0, 0], physicsClientId=c)
+            p.setPhysicsEngineParameter(numSubSteps=sub if sub > 1 else 0, physicsClientId=c)
+            p.applyExternalForce(
+                body, -1, [0, 0, lift_N * u.force], [0, 0, 1000.0], p.WORLD_FRAME, physicsClientId=c
+            )
+            p.stepSimulation(physicsClientId=c)
+            return p.getBasePositionAndOrientation(body, physicsClientId=c)[0][2] / u.length - 1.0
+
+        lift = 0.1 * 9.81 * 3.0  # net acceleration 2 g upward, only while the force acts
+        assert step_from_rest(1, 0.0) == pytest.approx(-g * dt * dt, rel=1e-9)
+        assert step_from_rest(n, 0.0) == pytest.approx(-g * dt * dt * (n + 1) / (2 * n), rel=1e-9)
+        assert step_from_rest(n, lift) == pytest.approx(2 * g * dt * dt * (n + 1) / (2 * n), rel=1e-9)
+        assert step_from_rest(1, lift) == pytest.approx(2 * g * dt * dt, rel=1e-9)
+    finally:
+        world.disconnect(c)
