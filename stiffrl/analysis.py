@@ -179,7 +179,7 @@ def metric_rows(records: Sequence[EpisodeRecord]) -> list[MetricRow]:
     out.append(row("peak |F| (10 ms mean, F/T)", "N", 2, _values(rows, "peak_force_N")))
     out.append(row("peak |τ| (10 ms mean, F/T)", "Nm", 3, _values(rows, "peak_torque_Nm")))
     out.append(row("peak raw contact |F|", "N", 2, _values(rows, "peak_contact_force_N")))
-    # sampled where Bullet's depth peaked, or every contact tick with --penetration-audit
+    # sampled where Bullet's depth peaked, or every tick with --penetration-audit
     out.append(row("worst geometric overlap", "µm", 2, _values(rows, "max_penetration_geometric_m"), 1e6))
     return out
 

@@ -342,7 +342,7 @@ AuditOpt = Annotated[
     bool,
     typer.Option(
         "--penetration-audit",
-        help="Compute the geometric part-hole overlap at every contact tick (the task's "
+        help="Compute the geometric part-hole overlap at every tick (the task's "
         "diagnostics.penetration_check = every_tick): the true worst per episode, ≈1–2 ms a contact tick.",
     ),
 ]

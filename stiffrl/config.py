@@ -208,15 +208,18 @@ class ChamferEndZone(_Model):
     below_mm: NonNegFloat = 0.3
 
 
-class RimZone(_Model):
-    """Sub-steps while the edge of the part's tip face passes the bore's rim: the tip centre within
-    ``band_mm`` of the distance from the hole axis where the tip face's edge meets the rim (bore
-    radius − tip-face radius) and less than ``depth_mm`` below the top face. There the part drops off
-    its last support on the top face onto its chamfer."""
+class MouthZone(_Model):
+    """Sub-steps while the part is at the bore's mouth: its tip centre within ``band_mm`` beyond the
+    distance from the hole axis where the tip face's edge meets the rim (bore radius − tip-face
+    radius), less than ``above_mm`` over the top face, and the highest point of the circle where its
+    chamfer ends less than ``below_mm`` under it. That is the tip face's edge passing the rim, the
+    chamfer sliding on the rim (at 1 ms it hops, falling up to ≈0.1 mm into the edge between two
+    steps) and the chamfer's end crossing the top face; not the search on the top face, nor the bore."""
 
     substeps: int = Field(..., ge=2, le=100, description="Bullet sub-steps per 1 ms step in the zone")
-    band_mm: NonNegFloat = 0.15
-    depth_mm: NonNegFloat = 0.1
+    band_mm: NonNegFloat = 0.35
+    above_mm: NonNegFloat = 0.1
+    below_mm: NonNegFloat = 0.3
 
 
 class SubstepZonesConfig(_Model):
@@ -226,8 +229,8 @@ class SubstepZonesConfig(_Model):
     several zones takes the largest count. Peg-in-hole tasks only.
     """
 
+    mouth: MouthZone | None = None
     chamfer_end: ChamferEndZone | None = None
-    rim: RimZone | None = None
 
 
 class PhysicsConfig(_Model):
@@ -257,8 +260,8 @@ class PhysicsConfig(_Model):
     substep_zones: SubstepZonesConfig | None = Field(
         None,
         description=(
-            "sub-steps in the zones where the 1 ms step lets the part overlap the hole (the chamfer's "
-            "end crossing the top face, the tip face's edge passing the rim), the full step elsewhere; "
+            "sub-steps in the zones where the 1 ms step lets the part overlap the hole (the bore's "
+            "mouth, the chamfer's end crossing the top face), the full step elsewhere; "
             "null: the same step throughout (substeps)"
         ),
     )
@@ -809,7 +812,8 @@ class DiagnosticsConfig(_Model):
         description=(
             "when the geometric part-hole overlap is computed: records = wherever Bullet's reported "
             "contact depth sets a new episode maximum above 1 µm (cheap; can miss short events); "
-            "every_tick = every tick with contact (the true worst per episode; ≈1–2 ms a contact tick)"
+            "every_tick = every tick, with or without contact points (the true worst per episode; "
+            "≈1–2 ms a tick near the hole)"
         ),
     )
 

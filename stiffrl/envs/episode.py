@@ -544,13 +544,21 @@ class Episode:
                 s.max_penetration_geometric_m = 0.0
             if pen > s.max_penetration_m:
                 s.max_penetration_m = pen
-            if self._pen_every_tick or (
+            if not self._pen_every_tick and (
                 pen > CHECK_PENETRATION_M and pen > self._pen_checked + 0.5 * CHECK_PENETRATION_M
             ):
                 self._pen_checked = pen
                 geo = self.cell.geometric_overlap()
                 if not geo <= s.max_penetration_geometric_m:  # NaN: the cell cannot check it
                     s.max_penetration_geometric_m = geo
+        if self._pen_every_tick:
+            # every tick, with or without contact points: a step can end with the part deep in the
+            # hole's material and no point yet (Bullet detects at the start of a step)
+            geo = self.cell.geometric_overlap()
+            if s.max_penetration_geometric_m is None:
+                s.max_penetration_geometric_m = 0.0
+            if not geo <= s.max_penetration_geometric_m:
+                s.max_penetration_geometric_m = geo
         return contact
 
     def _record(self, t: float, rel: np.ndarray, contact: np.ndarray) -> None:

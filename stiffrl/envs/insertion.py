@@ -65,7 +65,7 @@ class InsertionEnv(gym.Env[np.ndarray, np.int64]):
     ``t_insert_end``, ``peak_force_N``, ``peak_torque_Nm`` (10 ms means of the F/T reading),
     ``peak_contact_force_N`` (raw true contact), ``max_penetration_m`` (deepest reported contact
     point), ``max_penetration_geometric_m`` (the poses' overlap where the reported depth peaked, or
-    at every contact tick with the task's ``diagnostics.penetration_check: every_tick``; these
+    at every tick with the task's ``diagnostics.penetration_check: every_tick``; these
     three need ``diagnostics``, on unless training), ``failure_reason``,
     ``success``, and the privileged ground truth ``part_tip_rel_hole_m`` (3,) and ``hole_error_m``
     (2,) for oracles and analysis — not part of the observation. Gear tasks add ``t_align_end``

@@ -26,15 +26,15 @@ class SubstepSchedule:
         tip_chamfer_m: the axial length c of its tip chamfer (45°: also its radial size).
         rim_radius_m: the tip centre's distance from the hole axis at which the tip face's edge meets
             the bore's rim: bore radius (across flats / 2) − (r − c).
+        mouth: ``(substeps, band_m, above_m, below_m)`` or ``None`` (:class:`~stiffrl.config.MouthZone`).
         chamfer_end: ``(substeps, above_m, below_m)`` or ``None`` (:class:`~stiffrl.config.ChamferEndZone`).
-        rim: ``(substeps, band_m, depth_m)`` or ``None`` (:class:`~stiffrl.config.RimZone`).
     """
 
     peg_radius_m: float
     tip_chamfer_m: float
     rim_radius_m: float
+    mouth: tuple[int, float, float, float] | None
     chamfer_end: tuple[int, float, float] | None
-    rim: tuple[int, float, float] | None
 
     @classmethod
     def from_config(
@@ -42,13 +42,13 @@ class SubstepSchedule:
     ) -> SubstepSchedule:
         """The schedule of a task's ``physics.substep_zones`` for a peg (radius, chamfer) and a bore
         (inscribed radius), all in m."""
-        ce, rim = cfg.chamfer_end, cfg.rim
+        ce, m = cfg.chamfer_end, cfg.mouth
         return cls(
             peg_radius_m=peg_radius_m,
             tip_chamfer_m=tip_chamfer_m,
             rim_radius_m=hole_radius_m - (peg_radius_m - tip_chamfer_m),
+            mouth=None if m is None else (m.substeps, m.band_mm * 1e-3, m.above_mm * 1e-3, m.below_mm * 1e-3),
             chamfer_end=None if ce is None else (ce.substeps, ce.above_mm * 1e-3, ce.below_mm * 1e-3),
-            rim=None if rim is None else (rim.substeps, rim.band_mm * 1e-3, rim.depth_mm * 1e-3),
         )
 
     def substeps(self, rx: float, ry: float, rz: float, axis_z: float) -> int:
@@ -56,14 +56,19 @@ class SubstepSchedule:
         (m, from the centre of the hole's top face, z up) and its axis' world z component ``axis_z``
         (cos of the tilt)."""
         n = 1
+        # the circle where the chamfer ends: centre c along the axis, radius r, tilted by the axis;
+        # its highest and lowest points relative to the top face
+        end_z = rz + self.tip_chamfer_m * axis_z
+        half = self.peg_radius_m * math.sqrt(max(0.0, 1.0 - axis_z * axis_z))
+        m = self.mouth
+        if (
+            m is not None
+            and rz < m[2]
+            and end_z + half > -m[3]
+            and math.hypot(rx, ry) <= self.rim_radius_m + m[1]
+        ):
+            n = m[0]
         ce = self.chamfer_end
-        if ce is not None:
-            # the circle where the chamfer ends: centre c along the axis, radius r, tilted by the axis
-            end_z = rz + self.tip_chamfer_m * axis_z
-            half = self.peg_radius_m * math.sqrt(max(0.0, 1.0 - axis_z * axis_z))
-            if end_z + half > -ce[2] and end_z - half < ce[1]:
-                n = ce[0]
-        rim = self.rim
-        if rim is not None and rz > -rim[2] and abs(math.hypot(rx, ry) - self.rim_radius_m) <= rim[1]:
-            n = max(n, rim[0])
+        if ce is not None and end_z + half > -ce[2] and end_z - half < ce[1]:
+            n = max(n, ce[0])
         return n

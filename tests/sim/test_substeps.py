@@ -12,7 +12,7 @@ import yaml
 
 from stiffrl.config import (
     ChamferEndZone,
-    RimZone,
+    MouthZone,
     SubstepZonesConfig,
     TaskError,
     load_task,
@@ -29,10 +29,10 @@ R_PEG, CHAMFER, R_HOLE = 5.025e-3, 0.5e-3, 5.035e-3
 RIM = R_HOLE - (R_PEG - CHAMFER)  # 0.51 mm: the tip face's edge on the rim
 
 
-def schedule(chamfer_end: bool = True, rim: bool = True) -> SubstepSchedule:
+def schedule(chamfer_end: bool = True, mouth: bool = True) -> SubstepSchedule:
     cfg = SubstepZonesConfig(
         chamfer_end=ChamferEndZone(substeps=10, above_mm=0.1, below_mm=0.3) if chamfer_end else None,
-        rim=RimZone(substeps=3, band_mm=0.15, depth_mm=0.1) if rim else None,
+        mouth=MouthZone(substeps=3, band_mm=0.35, above_mm=0.1, below_mm=0.3) if mouth else None,
     )
     return SubstepSchedule.from_config(cfg, R_PEG, CHAMFER, R_HOLE)
 
@@ -57,36 +57,36 @@ def test_the_rim_radius_is_where_the_tip_face_edge_meets_the_bore() -> None:
 def test_an_upright_centred_peg_sub_steps_only_while_its_chamfer_end_crosses_the_top_face(
     depth_mm: float, expected: int
 ) -> None:
-    assert schedule().substeps(0.0, 0.0, -depth_mm * 1e-3, 1.0) == expected
+    assert schedule(mouth=False).substeps(0.0, 0.0, -depth_mm * 1e-3, 1.0) == expected
 
 
 def test_a_tilt_widens_the_chamfer_end_zone_by_r_sin_theta() -> None:
     """The circle where the chamfer ends spans ±r·sin θ in height: at 2° ±0.175 mm. Its centre 0.4 mm
     below the top face is out of the zone upright (highest point −0.4 < −0.3 mm) and in it at 2°
     (highest point −0.225 mm)."""
-    s = schedule(rim=False)
+    s = schedule(mouth=False)
     rz = -(0.4e-3 + CHAMFER)  # tip centre depth such that the chamfer end's centre is 0.4 mm down
     assert s.substeps(0.0, 0.0, rz, 1.0) == 1
-    az = math.cos(math.radians(2.0))
     # the end's centre moves up by c·(1 − cos θ) = 0.15 µm: immaterial here
-    assert s.substeps(0.0, 0.0, rz, az) == 10
+    assert s.substeps(0.0, 0.0, rz, math.cos(math.radians(2.0))) == 10
     assert s.substeps(0.0, 0.0, rz, math.cos(math.radians(0.5))) == 1  # ±0.044 mm: not enough
 
 
 @pytest.mark.parametrize(
     ("lateral_mm", "depth_mm", "expected"),
     [
-        (0.51, 0.0, 3),  # tip face edge on the rim
-        (0.64, 0.02, 3),  # within the band (0.15 mm), just below the top face
-        (0.37, 0.09, 3),
-        (0.67, 0.0, 1),  # beyond the band: the tip face rests on the top face
-        (0.34, 0.0, 1),  # inside: the chamfer is on the rim, not yet at its end
-        (0.51, 0.11, 1),  # deeper than depth_mm
-        (3.0, 0.0, 1),  # sliding on the top face during the search
-        (0.51, -0.5, 3),  # above the rim, about to land on it
+        (0.51, 0.0, 3),  # the tip face's edge on the rim
+        (0.85, 0.02, 3),  # the tip face on a 0.16 mm crescent of the top face: within the band
+        (0.87, 0.0, 1),  # beyond the band (0.51 + 0.35 mm): the search on the top face
+        (3.0, 0.0, 1),
+        (0.3, 0.25, 3),  # the chamfer sliding on the rim
+        (0.05, 0.79, 3),  # the chamfer's end 0.29 mm down
+        (0.05, 0.81, 1),  # 0.31 mm down: in the bore
+        (0.51, -0.09, 3),  # about to land on the rim
+        (0.51, -0.11, 1),  # above it
     ],
 )
-def test_the_rim_zone_is_a_band_about_the_rim_radius_near_the_top_face(
+def test_the_mouth_zone_runs_from_the_rim_band_to_the_chamfer_end_and_no_further(
     lateral_mm: float, depth_mm: float, expected: int
 ) -> None:
     s = schedule(chamfer_end=False)
@@ -95,13 +95,10 @@ def test_the_rim_zone_is_a_band_about_the_rim_radius_near_the_top_face(
 
 
 def test_a_pose_in_both_zones_takes_the_larger_count_and_no_zone_means_one_step() -> None:
-    # a tilted peg whose chamfer end reaches the top face while its tip face edge is at the rim
-    rz = -0.05e-3
-    az = math.cos(math.radians(5.0))  # ±0.44 mm: the chamfer end's lowest point 0.01 mm down
-    both = schedule()
-    assert both.substeps(RIM, 0.0, rz, az) == 10
-    assert schedule(chamfer_end=False).substeps(RIM, 0.0, rz, az) == 3
-    assert schedule(chamfer_end=False, rim=False).substeps(RIM, 0.0, rz, az) == 1
+    rz = -0.45e-3  # centred, the chamfer end 0.05 mm over the top face: in both zones
+    assert schedule().substeps(0.0, 0.0, rz, 1.0) == 10
+    assert schedule(chamfer_end=False).substeps(0.0, 0.0, rz, 1.0) == 3
+    assert schedule(chamfer_end=False, mouth=False).substeps(0.0, 0.0, rz, 1.0) == 1
 
 
 def _peg_dict() -> dict:
@@ -114,18 +111,18 @@ def task_from_dict(raw: dict):  # type: ignore[no-untyped-def]
 
 def test_zones_need_the_plain_global_step_and_a_peg_task() -> None:
     raw = _peg_dict()
-    raw["physics"]["substep_zones"] = {"rim": {"substeps": 3}}
-    assert task_from_dict(raw).physics.substep_zones.rim.band_mm == 0.15  # type: ignore[union-attr]
+    raw["physics"]["substep_zones"] = {"mouth": {"substeps": 3}}
+    assert task_from_dict(raw).physics.substep_zones.mouth.band_mm == 0.35  # type: ignore[union-attr]
     raw["physics"]["substeps"] = 3
     with pytest.raises(TaskError, match="substep_zones"):
         task_from_dict(raw)
     raw["physics"]["substeps"] = 1
-    raw["physics"]["substep_zones"] = {"rim": {"substeps": 1}}
+    raw["physics"]["substep_zones"] = {"mouth": {"substeps": 1}}
     with pytest.raises(TaskError, match="substeps"):
         task_from_dict(raw)
     gear = load_task(TASKS / "gear.yaml").model_dump(mode="json")
     gear["physics"]["substeps"] = 1
-    gear["physics"]["substep_zones"] = {"rim": {"substeps": 3}}
+    gear["physics"]["substep_zones"] = {"mouth": {"substeps": 3}}
     with pytest.raises(TaskError, match="peg_in_hole"):
         task_from_dict(gear)
 
