@@ -211,15 +211,27 @@ class ChamferEndZone(_Model):
 class MouthZone(_Model):
     """Sub-steps while the part is at the bore's mouth: its tip centre within ``band_mm`` beyond the
     distance from the hole axis where the tip face's edge meets the rim (bore radius − tip-face
-    radius), less than ``above_mm`` over the top face, and the highest point of the circle where its
-    chamfer ends less than ``below_mm`` under it. That is the tip face's edge passing the rim, the
-    chamfer sliding on the rim (at 1 ms it hops, falling up to ≈0.1 mm into the edge between two
-    steps) and the chamfer's end crossing the top face; not the search on the top face, nor the bore."""
+    radius), the tip face's lowest point less than ``above_mm`` over the top face, and the highest
+    point of the circle where its chamfer ends less than ``below_mm`` under it. That is the tip
+    face's edge passing the rim, the chamfer sliding on the rim (at 1 ms it hops, falling up to
+    ≈0.1 mm into the edge between two steps) and the chamfer's end crossing the top face; not the
+    search on the top face, nor the bore."""
 
     substeps: int = Field(..., ge=2, le=100, description="Bullet sub-steps per 1 ms step in the zone")
     band_mm: NonNegFloat = 0.35
     above_mm: NonNegFloat = 0.1
     below_mm: NonNegFloat = 0.3
+
+
+class TouchdownZone(_Model):
+    """Sub-steps while the lowest point of the part's tip face (its edge, for a tilted part) is over
+    the hole's top face by less than ``height_mm``: the landing. Bullet makes no contact point with
+    the top face before the part touches it, so a 1 ms step lands up to one step's travel deep
+    (4 µm for a 2°-tilted part at the descent's ≈4 mm/s). Resting on the face (lowest point at or
+    below it) is outside the zone."""
+
+    substeps: int = Field(..., ge=2, le=100, description="Bullet sub-steps per 1 ms step in the zone")
+    height_mm: PositiveFloat = 0.05
 
 
 class SubstepZonesConfig(_Model):
@@ -231,6 +243,7 @@ class SubstepZonesConfig(_Model):
 
     mouth: MouthZone | None = None
     chamfer_end: ChamferEndZone | None = None
+    touchdown: TouchdownZone | None = None
 
 
 class PhysicsConfig(_Model):
@@ -261,7 +274,7 @@ class PhysicsConfig(_Model):
         None,
         description=(
             "sub-steps in the zones where the 1 ms step lets the part overlap the hole (the bore's "
-            "mouth, the chamfer's end crossing the top face), the full step elsewhere; "
+            "mouth, the chamfer's end crossing the top face, the landing), the full step elsewhere; "
             "null: the same step throughout (substeps)"
         ),
     )

@@ -1,9 +1,10 @@
 """Pose-scheduled sub-steps: how many Bullet sub-steps the next 1 ms step takes, from the part's pose.
 
-At the default 1 ms step the part overlaps the hole by tens of µm in a few one-step events at the
-bore's mouth (docs/physics.md, "Sub-steps where the step matters"): where the chamfer's end crosses
-the top face (the part, released from its preload, falls into the wall before Bullet has a contact
-point for its side) and where the tip face's edge passes the rim. :class:`SubstepSchedule` names
+At the default 1 ms step the part overlaps the hole by tens of µm in one-step events at the bore's
+mouth (docs/physics.md, "Sub-steps where the step matters"): the tip face's edge passing the rim, the
+chamfer hopping on the rim (each step ends up to ≈0.1 mm inside the edge, where Bullet had no contact
+point at the step's start), the chamfer's end crossing the top face (the part, released from its
+preload, swings into the wall), and by a few µm at the landing on the top face. :class:`SubstepSchedule` names
 those zones in terms of the part's true pose relative to the true hole; the episode asks it every
 tick and the cell switches Bullet's ``numSubSteps`` when the answer changes. Plain arithmetic on
 floats, no simulator: the schedule is tested on poses alone.
@@ -28,6 +29,7 @@ class SubstepSchedule:
             the bore's rim: bore radius (across flats / 2) − (r − c).
         mouth: ``(substeps, band_m, above_m, below_m)`` or ``None`` (:class:`~stiffrl.config.MouthZone`).
         chamfer_end: ``(substeps, above_m, below_m)`` or ``None`` (:class:`~stiffrl.config.ChamferEndZone`).
+        touchdown: ``(substeps, height_m)`` or ``None`` (:class:`~stiffrl.config.TouchdownZone`).
     """
 
     peg_radius_m: float
@@ -35,6 +37,7 @@ class SubstepSchedule:
     rim_radius_m: float
     mouth: tuple[int, float, float, float] | None
     chamfer_end: tuple[int, float, float] | None
+    touchdown: tuple[int, float] | None = None
 
     @classmethod
     def from_config(
@@ -42,13 +45,14 @@ class SubstepSchedule:
     ) -> SubstepSchedule:
         """The schedule of a task's ``physics.substep_zones`` for a peg (radius, chamfer) and a bore
         (inscribed radius), all in m."""
-        ce, m = cfg.chamfer_end, cfg.mouth
+        ce, m, td = cfg.chamfer_end, cfg.mouth, cfg.touchdown
         return cls(
             peg_radius_m=peg_radius_m,
             tip_chamfer_m=tip_chamfer_m,
             rim_radius_m=hole_radius_m - (peg_radius_m - tip_chamfer_m),
             mouth=None if m is None else (m.substeps, m.band_mm * 1e-3, m.above_mm * 1e-3, m.below_mm * 1e-3),
             chamfer_end=None if ce is None else (ce.substeps, ce.above_mm * 1e-3, ce.below_mm * 1e-3),
+            touchdown=None if td is None else (td.substeps, td.height_mm * 1e-3),
         )
 
     def substeps(self, rx: float, ry: float, rz: float, axis_z: float) -> int:
@@ -60,10 +64,12 @@ class SubstepSchedule:
         # its highest and lowest points relative to the top face
         end_z = rz + self.tip_chamfer_m * axis_z
         half = self.peg_radius_m * math.sqrt(max(0.0, 1.0 - axis_z * axis_z))
+        # the tip face's lowest point: its edge, r − c from the centre, lowered by the tilt
+        lowest = rz - (self.peg_radius_m - self.tip_chamfer_m) * (half / self.peg_radius_m)
         m = self.mouth
         if (
             m is not None
-            and rz < m[2]
+            and lowest < m[2]
             and end_z + half > -m[3]
             and math.hypot(rx, ry) <= self.rim_radius_m + m[1]
         ):
@@ -71,4 +77,7 @@ class SubstepSchedule:
         ce = self.chamfer_end
         if ce is not None and end_z + half > -ce[2] and end_z - half < ce[1]:
             n = max(n, ce[0])
+        td = self.touchdown
+        if td is not None and 0.0 < lowest < td[1]:
+            n = max(n, td[0])
         return n

@@ -15,6 +15,7 @@ from stiffrl.config import (
     MouthZone,
     SubstepZonesConfig,
     TaskError,
+    TouchdownZone,
     load_task,
     task_from_yaml_text,
 )
@@ -94,6 +95,16 @@ def test_the_mouth_zone_runs_from_the_rim_band_to_the_chamfer_end_and_no_further
     assert s.substeps(a, -a, -depth_mm * 1e-3, 1.0) == expected
 
 
+def test_the_mouth_zone_starts_where_a_tilted_tip_face_edge_is_near_the_top_face() -> None:
+    """A 2°-tilted part landing on the rim: its tip face's edge hangs 0.158 mm below the centre, so
+    the zone's height is that of the edge, not of the centre."""
+    s = schedule(chamfer_end=False)
+    az = math.cos(math.radians(2.0))
+    assert s.substeps(RIM, 0.0, 0.25e-3, az) == 3  # the edge 0.092 mm over the top face
+    assert s.substeps(RIM, 0.0, 0.25e-3, 1.0) == 1  # upright, the edge 0.25 mm over it
+    assert s.substeps(RIM, 0.0, 0.27e-3, az) == 1  # the edge 0.112 mm over it
+
+
 def test_a_pose_in_both_zones_takes_the_larger_count_and_no_zone_means_one_step() -> None:
     rz = -0.45e-3  # centred, the chamfer end 0.05 mm over the top face: in both zones
     assert schedule().substeps(0.0, 0.0, rz, 1.0) == 10
@@ -159,3 +170,17 @@ def test_a_sub_step_count_switched_between_steps_takes_n_steps_and_holds_the_app
         assert step_from_rest(1, lift) == pytest.approx(2 * g * dt * dt, rel=1e-9)
     finally:
         world.disconnect(c)
+
+
+def test_the_touchdown_zone_holds_while_the_lowest_point_is_just_over_the_top_face() -> None:
+    cfg = SubstepZonesConfig(touchdown=TouchdownZone(substeps=3, height_mm=0.05))
+    s = SubstepSchedule.from_config(cfg, R_PEG, CHAMFER, R_HOLE)
+    far = (-3e-3, 3e-3)  # over the top face
+    assert s.substeps(*far, 0.04e-3, 1.0) == 3
+    assert s.substeps(*far, 0.06e-3, 1.0) == 1  # higher
+    assert s.substeps(*far, 0.0, 1.0) == 1  # resting on the face
+    assert s.substeps(*far, -0.5e-6, 1.0) == 1  # pressed 0.5 µm in
+    # tilted 2°: the tip face's edge is (r − c)·sin θ = 0.158 mm below its centre
+    az = math.cos(math.radians(2.0))
+    assert s.substeps(*far, 0.2e-3, az) == 3
+    assert s.substeps(*far, 0.15e-3, az) == 1  # the edge already 8 µm into the face: landed
