@@ -193,6 +193,59 @@ class SurfaceSolverConfig(_Model):
     enable_sat: bool = False
 
 
+class ChamferEndZone(_Model):
+    """Sub-steps while the circle where the part's tip chamfer ends crosses the hole's top face.
+
+    There the part's support passes from the chamfer cone to the cylinder: released from the whole
+    preload, the part falls and swings into the wall within one 1 ms step before Bullet has a contact
+    point for its side (docs/physics.md, "Sub-steps where the step matters"). The zone holds while the
+    highest point of that circle is less than ``below_mm`` under the top face and its lowest point
+    less than ``above_mm`` over it (the true pose; a tilt widens the span by r·sin θ).
+    """
+
+    substeps: int = Field(..., ge=2, le=100, description="Bullet sub-steps per 1 ms step in the zone")
+    above_mm: NonNegFloat = 0.1
+    below_mm: NonNegFloat = 0.3
+
+
+class MouthZone(_Model):
+    """Sub-steps while the part is at the bore's mouth: its tip centre within ``band_mm`` beyond the
+    distance from the hole axis where the tip face's edge meets the rim (bore radius − tip-face
+    radius), the tip face's lowest point less than ``above_mm`` over the top face, and the highest
+    point of the circle where its chamfer ends less than ``below_mm`` under it. That is the tip
+    face's edge passing the rim, the chamfer sliding on the rim (at 1 ms it hops, falling up to
+    ≈0.1 mm into the edge between two steps) and the chamfer's end crossing the top face; not the
+    search on the top face, nor the bore."""
+
+    substeps: int = Field(..., ge=2, le=100, description="Bullet sub-steps per 1 ms step in the zone")
+    band_mm: NonNegFloat = 0.35
+    above_mm: NonNegFloat = 0.1
+    below_mm: NonNegFloat = 0.3
+
+
+class TouchdownZone(_Model):
+    """Sub-steps while the lowest point of the part's tip face (its edge, for a tilted part) is over
+    the hole's top face by less than ``height_mm``: the landing. Bullet makes no contact point with
+    the top face before the part touches it, so a 1 ms step lands up to one step's travel deep
+    (4 µm for a 2°-tilted part at the descent's ≈4 mm/s). Resting on the face (lowest point at or
+    below it) is outside the zone."""
+
+    substeps: int = Field(..., ge=2, le=100, description="Bullet sub-steps per 1 ms step in the zone")
+    height_mm: PositiveFloat = 0.05
+
+
+class SubstepZonesConfig(_Model):
+    """Finer physics steps where the 1 ms step lets the part overlap the hole, the full step elsewhere.
+
+    Decided every tick from the part's true pose relative to the true hole (deterministic); a tick in
+    several zones takes the largest count. Peg-in-hole tasks only.
+    """
+
+    mouth: MouthZone | None = None
+    chamfer_end: ChamferEndZone | None = None
+    touchdown: TouchdownZone | None = None
+
+
 class PhysicsConfig(_Model):
     """Bullet settings. Lengths are SI; the simulator converts them to its own unit.
 
@@ -217,6 +270,14 @@ class PhysicsConfig(_Model):
         None, description="Bullet's separating-axis convex test (null: the measured default, on)"
     )
     substeps: int = Field(1, ge=1, le=100)
+    substep_zones: SubstepZonesConfig | None = Field(
+        None,
+        description=(
+            "sub-steps in the zones where the 1 ms step lets the part overlap the hole (the bore's "
+            "mouth, the chamfer's end crossing the top face, the landing), the full step elsewhere; "
+            "null: the same step throughout (substeps)"
+        ),
+    )
     contact_stiffness_N_per_m: PositiveFloat | None = Field(
         None, description="finite (soft) contact stiffness of the hole; null: rigid contact"
     )
@@ -226,6 +287,11 @@ class PhysicsConfig(_Model):
     def _soft_contact(self) -> PhysicsConfig:
         if (self.contact_stiffness_N_per_m is None) != (self.contact_damping_Ns_per_m is None):
             raise ValueError("give both contact_stiffness_N_per_m and contact_damping_Ns_per_m, or neither")
+        if self.substep_zones is not None and self.substeps != 1:
+            raise ValueError(
+                "physics.substep_zones: the zones give their own sub-step counts; "
+                f"leave physics.substeps at 1 (got {self.substeps})"
+            )
         return self
 
 
@@ -765,7 +831,8 @@ class DiagnosticsConfig(_Model):
         description=(
             "when the geometric part-hole overlap is computed: records = wherever Bullet's reported "
             "contact depth sets a new episode maximum above 1 µm (cheap; can miss short events); "
-            "every_tick = every tick with contact (the true worst per episode; ≈1–2 ms a contact tick)"
+            "every_tick = every tick, with or without contact points (the true worst per episode; "
+            "≈1–2 ms a tick near the hole)"
         ),
     )
 
@@ -851,6 +918,11 @@ class Task(_Model):
                 raise ValueError(f"position.stiffness: no matrix named {self.position.stiffness!r}")
         if self.spiral.stiffness not in self.stiffness.matrices:
             raise ValueError(f"spiral.stiffness: no matrix named {self.spiral.stiffness!r}")
+        if self.physics.substep_zones is not None and self.geometry.kind != "peg_in_hole":
+            raise ValueError(
+                "physics.substep_zones: zones are defined for peg_in_hole geometry, "
+                f"not {self.geometry.kind!r}"
+            )
         names = self.action_names
         if "safe_action" in self.deploy.model_fields_set and self.deploy.safe_action not in names:
             raise ValueError(
