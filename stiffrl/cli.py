@@ -585,6 +585,12 @@ def train(
             from stiffrl.experiments.actors import parallel_collector
 
             spread = engine.workers > 1 or engine.name != "local"  # evaluations and actors on the workers
+            actors = parallel_collector(t, engine) if spread and t.dqn.actors > 1 else None
+            evaluator = None
+            if actors is not None:  # the evaluations on the actors' workers: no pool of their own
+                evaluator = tr.collector_evaluator(actors)
+            elif spread:
+                evaluator = tr.parallel_evaluator(t, engine)
             with _exit_130_on_ctrl_c(lambda exc: interrupted):  # train_task saved on its way out
                 result = tr.train_task(
                     t,
@@ -595,8 +601,8 @@ def train(
                     progress=on_row,
                     record_steps=record_steps,
                     device=device,
-                    evaluator=tr.parallel_evaluator(t, engine) if spread else None,
-                    collector=parallel_collector(t, engine) if spread and t.dqn.actors > 1 else None,
+                    evaluator=evaluator,
+                    collector=actors,
                 )
     except (tr.TrainError, PolicyFileError, TrainLogError) as exc:
         raise UsageError(str(exc)) from None

@@ -667,6 +667,24 @@ class DQNConfig(_Model):
             "step. The result depends on this and the seed, never on the number of processes"
         ),
     )
+    pipeline: bool = Field(
+        False,
+        description=(
+            "actors > 1: collect round r+1 while the learner learns round r, so round r+1 acts with "
+            "the weights from before round r was learnt (one round stale, the usual asynchronous-actor "
+            "schedule) and no core waits for the learner; false: every round acts with the weights "
+            "after all earlier rounds. Deterministic either way"
+        ),
+    )
+
+    @model_validator(mode="after")
+    def _pipeline_needs_rounds(self) -> DQNConfig:
+        if self.pipeline and self.actors < 2:
+            raise ValueError(
+                "pipeline: true needs actors ≥ 2 (actors: 1 is the classic loop, which acts with the "
+                "latest weights at every step)"
+            )
+        return self
 
 
 class OracleRoles(_Model):

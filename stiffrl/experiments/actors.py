@@ -11,13 +11,20 @@ weights, its reset seed :func:`~stiffrl.experiments.train.train_episode_seed` ``
 backend (``--backend ray`` runs the actors on a cluster).
 
 ``actors: 1`` is the classic loop (the agent acts with its latest weights at every step).
+
+With ``dqn.pipeline: true`` the actors do not wait for the learner: round r+1 is collected while the
+learner learns round r, so it acts with the weights from before round r was learnt — one round
+stale, fixed by the schedule, not by timing. Rounds 0 and 1 both act with the initial weights. The
+learner runs in the main process, in steps between looks at the workers, so a worker that finishes
+early gets its next job at once (:meth:`~stiffrl.experiments.backends.Backend.map`'s ``meanwhile``).
+A checkpoint keeps the weights the next round acts with, so an interrupted run resumes exactly.
 """
 
 from __future__ import annotations
 
 import hashlib
 import time
-from collections.abc import Callable, Sequence
+from collections.abc import Callable, Iterator, Sequence
 from dataclasses import dataclass
 from typing import Any
 
@@ -131,14 +138,31 @@ def run_actor_episode(env: Any, greedy: _Greedy, job: ActorJob) -> ActorEpisode:
     )
 
 
-Collector = Callable[[Sequence[ActorJob]], list[ActorEpisode]]
-"""``jobs → episodes`` (in job order): how a round's episodes are collected."""
+Collector = Callable[..., list[ActorEpisode]]
+"""``collect(jobs, meanwhile=None) → episodes`` (in job order): how a round's episodes are collected.
+
+``meanwhile`` (an iterator, optional) is work for this process while the episodes run — the
+learner's steps on the round before, with ``dqn.pipeline`` — exhausted before ``collect`` returns
+(see :meth:`stiffrl.experiments.backends.Backend.map`). A collector in one process simply runs it
+first: the episodes never depend on it.
+"""
+
+
+def drain(steps: Iterator[Any] | None) -> None:
+    """Run an iterator of work steps to its end."""
+    for _ in steps or ():
+        pass
 
 
 def local_collector(env: Any) -> Collector:
     """Collect a round's episodes one after another on ``env`` (this process)."""
     greedy = _Greedy()
-    return lambda jobs: [run_actor_episode(env, greedy, job) for job in jobs]
+
+    def collect(jobs: Sequence[ActorJob], meanwhile: Iterator[Any] | None = None) -> list[ActorEpisode]:
+        drain(meanwhile)
+        return [run_actor_episode(env, greedy, job) for job in jobs]
+
+    return collect
 
 
 class _ActorWorker:
@@ -169,7 +193,11 @@ def parallel_collector(task: Any, backend: Any) -> Collector:
     from stiffrl.experiments.backends import Work
 
     work = Work(_ActorWorker, _run_actor_job, (task.to_yaml(),), "training episode")
-    return lambda jobs: backend.map(work, list(jobs))
+
+    def collect(jobs: Sequence[ActorJob], meanwhile: Iterator[Any] | None = None) -> list[ActorEpisode]:
+        return backend.map(work, list(jobs), meanwhile=meanwhile)
+
+    return collect
 
 
 def epsilons(start: float, decay: float, floor: float, n: int) -> list[float]:

@@ -18,6 +18,11 @@ Backends:
   died, at most ``retries`` times. Ray is an optional dependency, imported only here, only when a
   Ray backend is made.
 
+``map(…, meanwhile=steps)`` also runs ``steps`` (an iterator: a piece of work per item, e.g. the
+learner's episodes) in this process while the jobs run, one step between looks at the workers, so
+that finished workers get their next job without waiting for all of it. Its results are its own
+business; an exception in it stops the jobs, as one in a job does.
+
 On Ctrl-C, :meth:`Backend.map` stops the workers and raises the KeyboardInterrupt with a
 ``partial`` attribute: the results finished so far, in job order.
 """
@@ -32,7 +37,7 @@ import sys
 import uuid
 from abc import ABC, abstractmethod
 from collections import deque
-from collections.abc import Callable, Sequence
+from collections.abc import Callable, Iterator, Sequence
 from concurrent.futures import FIRST_COMPLETED, Future, ProcessPoolExecutor, wait
 from concurrent.futures.process import BrokenProcessPool
 from dataclasses import dataclass
@@ -131,7 +136,11 @@ class Backend(ABC):
 
     @abstractmethod
     def map(
-        self, work: Work, jobs: Sequence[Any], on_result: Callable[[Any], None] | None = None
+        self,
+        work: Work,
+        jobs: Sequence[Any],
+        on_result: Callable[[Any], None] | None = None,
+        meanwhile: Iterator[Any] | None = None,
     ) -> list[Any]:
         """Run ``jobs``; return their results in the order of ``jobs``.
 
@@ -140,11 +149,18 @@ class Backend(ABC):
             jobs: the jobs (picklable).
             on_result: called in this process with each result as it arrives (any order), e.g. to
                 advance a progress bar or save what is finished.
+            meanwhile: steps of other work for this process while the jobs run (see the module
+                docstring); exhausted before ``map`` returns.
 
         Raises:
             KeyboardInterrupt: with ``partial``, the results finished so far, in job order.
             BackendError: a job whose worker process died more than ``retries`` times.
         """
+
+
+def _drain(steps: Iterator[Any] | None) -> None:
+    for _ in steps or ():
+        pass
 
 
 def _interrupted(exc: KeyboardInterrupt, done: dict[int, Any]) -> KeyboardInterrupt:
@@ -161,6 +177,7 @@ def _gave_up(work: Work, k: int, times: int) -> WorkerLost:
 
 # ------------------------------------------------------------------------------------ local
 _STATE: dict[str, Any] = {}
+_END = object()
 
 
 def _setup_worker(work: Work) -> Any:
@@ -242,14 +259,20 @@ class LocalBackend(Backend):
             pool.shutdown(wait=True)  # the workers are idle: let them exit on their own
 
     def map(
-        self, work: Work, jobs: Sequence[Any], on_result: Callable[[Any], None] | None = None
+        self,
+        work: Work,
+        jobs: Sequence[Any],
+        on_result: Callable[[Any], None] | None = None,
+        meanwhile: Iterator[Any] | None = None,
     ) -> list[Any]:
         done: dict[int, Any] = {}
         try:
-            if self.workers <= 1 or len(jobs) <= 1:
+            # one job and no kept pool: not worth starting one
+            if self.workers <= 1 or (len(jobs) <= 1 and self._kept is None):
+                _drain(meanwhile)  # one process: the other work first, then the jobs (no overlap)
                 self._in_process(work, jobs, done, on_result)
             else:
-                self._pool(work, jobs, done, on_result)
+                self._pool(work, jobs, done, on_result, meanwhile)
         except KeyboardInterrupt as exc:
             raise _interrupted(exc, done) from None
         return [done[k] for k in range(len(jobs))]
@@ -268,8 +291,14 @@ class LocalBackend(Backend):
             _close(state)
 
     def _pool(
-        self, work: Work, jobs: Sequence[Any], done: dict[int, Any], on_result: Callable[[Any], None] | None
+        self,
+        work: Work,
+        jobs: Sequence[Any],
+        done: dict[int, Any],
+        on_result: Callable[[Any], None] | None,
+        meanwhile: Iterator[Any] | None = None,
     ) -> None:
+        steps = meanwhile  # None once exhausted
         pending = deque(range(len(jobs)))
         deaths = [0] * len(jobs)
         while pending:
@@ -284,7 +313,12 @@ class LocalBackend(Backend):
                     while pending and len(running) < slots:
                         k = pending.popleft()
                         running[pool.submit(_pool_run, jobs[k])] = k
-                    finished, _ = wait(running, return_when=FIRST_COMPLETED)
+                    if steps is not None:  # a step of this process's own work, then a look
+                        if next(steps, _END) is _END:
+                            steps = None
+                        finished = {f for f in running if f.done()}
+                    else:
+                        finished, _ = wait(running, return_when=FIRST_COMPLETED)
                     for fut in finished:
                         if isinstance(fut.exception(), BrokenProcessPool):
                             broken = True
@@ -304,6 +338,7 @@ class LocalBackend(Backend):
                 clean = not broken
             finally:
                 self._give_back(work, pool, clean)
+        _drain(steps)  # no jobs (or all of them done before it)
 
 
 # -------------------------------------------------------------------------------------- ray
@@ -402,21 +437,33 @@ class RayBackend(Backend):
             self._started = False
 
     def map(
-        self, work: Work, jobs: Sequence[Any], on_result: Callable[[Any], None] | None = None
+        self,
+        work: Work,
+        jobs: Sequence[Any],
+        on_result: Callable[[Any], None] | None = None,
+        meanwhile: Iterator[Any] | None = None,
     ) -> list[Any]:
         with self:
-            return self._map(work, jobs, on_result)
+            return self._map(work, jobs, on_result, meanwhile)
 
-    def _map(self, work: Work, jobs: Sequence[Any], on_result: Callable[[Any], None] | None) -> list[Any]:
+    def _map(
+        self,
+        work: Work,
+        jobs: Sequence[Any],
+        on_result: Callable[[Any], None] | None,
+        meanwhile: Iterator[Any] | None,
+    ) -> list[Any]:
         ray = self._ray
         done: dict[int, Any] = {}
         if not jobs:
+            _drain(meanwhile)
             return []
         task = ray.remote(num_cpus=1, max_retries=self.retries)(_ray_run)
         work_ref = ray.put(work)
         token = uuid.uuid4().hex
         refs = {task.remote(work_ref, token, job): k for k, job in enumerate(jobs)}
         try:
+            _drain(meanwhile)  # every job is with Ray's scheduler already
             while refs:
                 ready, _ = ray.wait(list(refs), num_returns=1)
                 for ref in ready:

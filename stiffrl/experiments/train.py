@@ -33,13 +33,14 @@ import math
 import re
 import tempfile
 import time
-from collections.abc import Callable, Mapping, Sequence
+from collections.abc import Callable, Iterator, Mapping, Sequence
 from dataclasses import asdict, dataclass, field
 from pathlib import Path
 from typing import Any
 
 import gymnasium as gym
 import numpy as np
+import torch
 
 from stiffrl import __version__
 from stiffrl.agents.dqn import (
@@ -52,7 +53,7 @@ from stiffrl.agents.dqn import (
 )
 from stiffrl.atomic import atomic_target, atomic_write_text
 from stiffrl.config import DQNConfig, Task, task_from_yaml_text
-from stiffrl.experiments.actors import ActorEpisode, ActorJob, Collector, epsilons, local_collector
+from stiffrl.experiments.actors import ActorEpisode, ActorJob, Collector, drain, epsilons, local_collector
 from stiffrl.experiments.backends import Backend, Work
 from stiffrl.io.trainlog import TrainLog
 
@@ -242,6 +243,36 @@ def parallel_evaluator(
     return evaluate
 
 
+def collector_evaluator(
+    collect: Collector, episode_info: Callable[[dict[str, Any]], dict[str, Any]] | None = None
+) -> Callable[[DQNAgent, Sequence[int]], tuple[float, float, float]]:
+    """A greedy evaluator for :func:`train` that runs the episodes of one evaluation as actor
+    episodes with ε = 0 on a collector, e.g. the training actors' own worker processes
+    (:func:`~stiffrl.experiments.actors.parallel_collector`): no pool of its own to start.
+
+    ε = 0 never explores, so an episode is argmax Q of the current network from its reset seed, and
+    the numbers equal :func:`evaluate_greedy` on the task's env (the return summed in the same
+    order), for any collector.
+    """
+
+    def evaluate(agent: DQNAgent, seeds: Sequence[int]) -> tuple[float, float, float]:
+        weights = policy_bytes(agent)
+        episodes = collect([ActorJob(0, j, int(s), 0.0, weights) for j, s in enumerate(seeds)])
+        successes, returns, times = 0, [], []
+        for ep in episodes:
+            ret = 0.0
+            for r in ep.rewards.tolist():
+                ret += float(r)
+            ok, t_exec, _ = _outcome(ep.info, episode_info)
+            successes += ok
+            returns.append(ret)
+            if ok and not math.isnan(t_exec):
+                times.append(t_exec)
+        return _eval_figures(successes, returns, times)
+
+    return evaluate
+
+
 def _plain(value: Any) -> Any:
     if isinstance(value, str | int | float | bool | type(None)):
         return value
@@ -382,12 +413,22 @@ def _train_episode(
     return _Episode(row, extra, actions if record_steps else None, rewards if record_steps else None)
 
 
-def _round_size(run: _Run) -> int:
-    """Episodes in the next round: ``actors``, cut at the next evaluation and at the run's end."""
-    k = run.done + 1
-    while k < run.episodes and not run.due(k) and k - run.done < run.cfg.actors:
+def _round_size(run: _Run, start: int) -> int:
+    """Episodes in the round from episode ``start`` (0-based): ``actors``, cut at the next
+    evaluation and at the run's end."""
+    k = start + 1
+    while k < run.episodes and not run.due(k) and k - start < run.cfg.actors:
         k += 1
-    return k - run.done
+    return k - start
+
+
+def _round_jobs(agent: DQNAgent, run: _Run, seed: int, start: int, weights: bytes) -> list[ActorJob]:
+    """The jobs of the round from episode ``start``, acting with ``weights``. ε continues the
+    per-episode schedule from the agent's, which has learnt ``run.done`` ≤ ``start`` episodes."""
+    cfg = run.cfg
+    n, ahead = _round_size(run, start), start - run.done
+    eps = epsilons(agent.epsilon, cfg.epsilon_decay, cfg.epsilon_min, ahead + n)[ahead:]
+    return [ActorJob(seed, start + j, train_episode_seed(seed, start + j), eps[j], weights) for j in range(n)]
 
 
 def _train_round(
@@ -400,18 +441,60 @@ def _train_round(
 ) -> list[_Episode]:
     """One round of ``cfg.actors`` episodes: collect them with this round's weights, then learn from
     their transitions in episode order (:mod:`stiffrl.experiments.actors`)."""
-    n = _round_size(run)
-    cfg = run.cfg
-    eps = epsilons(agent.epsilon, cfg.epsilon_decay, cfg.epsilon_min, n)
-    weights = policy_bytes(agent)
-    jobs = [
-        ActorJob(seed, run.done + j, train_episode_seed(seed, run.done + j), eps[j], weights)
-        for j in range(n)
-    ]
+    jobs = _round_jobs(agent, run, seed, run.done, policy_bytes(agent))
     out = []
     for job, ep in zip(jobs, collect(jobs), strict=True):
         out.append(_learn_episode(agent, ep, job.epsilon, run.clock, record_steps, episode_info))
     return out
+
+
+@dataclass
+class _Pipeline:
+    """``dqn.pipeline``'s state between rounds: the round collected but not learnt yet (its jobs and
+    episodes), or None before the first round of a session. ``run.actor_policy`` holds the weights
+    that round acted with, so that a checkpoint can collect it again."""
+
+    in_hand: tuple[list[ActorJob], list[ActorEpisode]] | None = None
+
+
+def _pipelined_round(
+    agent: DQNAgent,
+    collect: Collector,
+    run: _Run,
+    seed: int,
+    record_steps: bool,
+    episode_info: Callable[[dict[str, Any]], dict[str, Any]] | None,
+    pipe: _Pipeline,
+) -> tuple[list[_Episode], bytes]:
+    """Learn the round in hand while the actors collect the next one with the weights from before
+    that learning (one round stale); return the learnt episodes and the next round's weights.
+
+    The first round of a session is collected first (with ``run.actor_policy``) and nothing is
+    learnt meanwhile. Every round's episodes depend only on its jobs, so the run is the same for
+    any collector; what it overlaps with what depends on the collector alone.
+    """
+    if run.actor_policy is None:
+        raise TrainError("dqn.pipeline: no actor weights for the next round (a checkpoint without them?)")
+    if pipe.in_hand is None:
+        jobs = _round_jobs(agent, run, seed, run.done, run.actor_policy)
+        pipe.in_hand = (jobs, collect(jobs))
+    jobs, episodes = pipe.in_hand
+    out: list[_Episode] = []
+
+    def learn() -> Iterator[None]:
+        for job, ep in zip(jobs, episodes, strict=True):
+            out.append(_learn_episode(agent, ep, job.epsilon, run.clock, record_steps, episode_info))
+            yield
+
+    weights = policy_bytes(agent)  # the next round acts with the weights from before this learning
+    start = run.done + len(jobs)
+    if start < run.episodes:
+        next_jobs = _round_jobs(agent, run, seed, start, weights)
+        pipe.in_hand = (next_jobs, collect(next_jobs, learn()))
+    else:
+        drain(learn())
+        pipe.in_hand = None
+    return out, weights
 
 
 def _learn_episode(
@@ -457,7 +540,8 @@ class _Run:
     """A run's state between episodes, and how it is saved, evaluated and resumed.
 
     ``meta`` is the run's plain metadata; ``best`` the best greedy evaluation so far; ``done`` the
-    training episodes completed (over all sessions).
+    training episodes completed (over all sessions); ``actor_policy`` (``dqn.pipeline``) the weights,
+    as a policy file's bytes, that the round from episode ``done`` acts with.
     """
 
     run_dir: Path
@@ -472,6 +556,7 @@ class _Run:
     best: EvalResult | None = None
     clock: _Clock = field(default_factory=lambda: _Clock())
     done: int = 0
+    actor_policy: bytes | None = None
 
     def resume(self) -> None:
         """Load ``latest.pt``; refuse it if the task, seed, configuration or seeds differ."""
@@ -497,6 +582,10 @@ class _Run:
         self.best = EvalResult(**ck["best"]) if ck["best"] is not None else None
         self.done = int(ck["episodes_done"])
         self.clock = _Clock(**ck["timing"])
+        if self.cfg.pipeline:
+            if "actor_policy" not in ck:
+                raise TrainError(f"{ckpt_path}: dqn.pipeline: the checkpoint has no actor weights")
+            self.actor_policy = ck["actor_policy"].numpy().tobytes()
         self.meta = {**ck["meta"], **self.meta}
 
     def due(self, k: int) -> bool:
@@ -523,6 +612,8 @@ class _Run:
             "best": best,
             "timing": asdict(self.clock),
         }
+        if self.actor_policy is not None:
+            checkpoint["actor_policy"] = torch.frombuffer(bytearray(self.actor_policy), dtype=torch.uint8)
         atomic_torch_save(checkpoint, self.run_dir / LATEST)
         attrs = {
             "task_name": self.task_name,
@@ -691,6 +782,9 @@ def train(
             recent_success = ep_cols["success"][-ROLLING_WINDOW:].tolist()
             recent_return = ep_cols["return"][-ROLLING_WINDOW:].tolist()
             collect = collector or local_collector(env)
+            pipe = _Pipeline()
+            if cfg.pipeline and run.actor_policy is None:
+                run.actor_policy = policy_bytes(agent)  # a fresh run: round 0 acts with the initial weights
             while run.done < episodes:
                 if cfg.actors == 1:  # the classic loop: act with the latest weights at every step
                     batch = [
@@ -699,11 +793,19 @@ def train(
                             record_steps, episode_info,
                         )
                     ]  # fmt: skip
+                    next_policy = None
+                elif cfg.pipeline:  # learn one round while the actors collect the next
+                    batch, next_policy = _pipelined_round(
+                        agent, collect, run, seed, record_steps, episode_info, pipe
+                    )
                 else:  # a round of actors with this round's weights, then the learner
                     batch = _train_round(agent, collect, run, seed, record_steps, episode_info)
+                    next_policy = None
                 for ep in batch:
                     run.log.add_episode(ep.row, ep.extra, ep.actions, ep.rewards)
                 run.done += len(batch)
+                if next_policy is not None:
+                    run.actor_policy = next_policy
                 agent.snapshot()
                 snap_done = run.done
                 run.clock.wall = wall_before + time.perf_counter() - session_start

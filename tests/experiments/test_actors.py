@@ -6,8 +6,10 @@ worker processes), and in what order they finish, never changes it.
 
 from __future__ import annotations
 
-from collections.abc import Sequence
+import hashlib
+from collections.abc import Iterator, Sequence
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 import pytest
@@ -15,19 +17,39 @@ from test_train import TINY, TOY, Corridor, _assert_same_run
 from typer.testing import CliRunner
 
 from stiffrl.cli import app
-from stiffrl.experiments.actors import ActorEpisode, ActorJob, _Greedy, epsilons, run_actor_episode
-from stiffrl.experiments.train import load_checkpoint, train
+from stiffrl.experiments.actors import (
+    ActorEpisode,
+    ActorJob,
+    _Greedy,
+    drain,
+    epsilons,
+    local_collector,
+    run_actor_episode,
+)
+from stiffrl.experiments.train import collector_evaluator, evaluate_greedy, load_checkpoint, train
 from stiffrl.io.trainlog import read_trainlog
 
 ROOT = Path(__file__).resolve().parents[2]
 ACTORS3 = TINY.model_copy(update={"actors": 3, "eval_every_episodes": 4})
+PIPE3 = ACTORS3.model_copy(update={"pipeline": True})
 
 
-def _fresh_envs_reversed(jobs: Sequence[ActorJob]) -> list[ActorEpisode]:
+def _fresh_envs_reversed(
+    jobs: Sequence[ActorJob], meanwhile: Iterator[Any] | None = None
+) -> list[ActorEpisode]:
     """A collector as unlike the default as possible: a new env and network cache per episode, the
-    episodes run last to first (as workers finishing out of order would)."""
-    done = {job.index: run_actor_episode(Corridor(), _Greedy(), job) for job in reversed(jobs)}
+    episodes run last to first (as workers finishing out of order would), the learner's steps
+    (``dqn.pipeline``) interleaved with them, one after each episode."""
+    done = {}
+    for job in reversed(jobs):
+        done[job.index] = run_actor_episode(Corridor(), _Greedy(), job)
+        next(meanwhile, None) if meanwhile is not None else None
+    drain(meanwhile)
     return [done[job.index] for job in jobs]
+
+
+def _sha(b: bytes) -> str:
+    return hashlib.sha256(b).hexdigest()
 
 
 def test_a_run_with_actors_is_the_same_whoever_collects(tmp_path: Path) -> None:
@@ -133,3 +155,168 @@ def test_train_with_actors_gives_the_same_run_folder_on_1_and_2_processes(tmp_pa
         runs.append(run)
     _assert_same_run(*runs)
     assert len(read_trainlog(runs[0] / "train.h5").episodes()["episode"]) == 4
+
+
+# ------------------------------------------------------------------------------------ pipeline
+def _assert_same_actor_weights(d1: Path, d2: Path) -> None:
+    c1, c2 = (load_checkpoint(d / "latest.pt") for d in (d1, d2))
+    assert c1["actor_policy"].numpy().tobytes() == c2["actor_policy"].numpy().tobytes()
+
+
+def test_a_pipelined_run_is_the_same_whoever_collects(tmp_path: Path) -> None:
+    """dqn.pipeline: the learner's steps run before, between or after the episodes of the next
+    round, depending on the collector; the run does not change."""
+    train(Corridor, "corridor", PIPE3, 11, 2, tmp_path / "a", record_steps=True)
+    train(
+        Corridor, "corridor", PIPE3, 11, 2, tmp_path / "b", record_steps=True, collector=_fresh_envs_reversed
+    )
+    _assert_same_run(tmp_path / "a", tmp_path / "b")
+    _assert_same_actor_weights(tmp_path / "a", tmp_path / "b")
+    # and it is another run than the rounds' without the pipeline (the weights are one round staler)
+    train(Corridor, "corridor", ACTORS3, 11, 2, tmp_path / "c", record_steps=True)
+    sa, sc = (read_trainlog(tmp_path / d / "train.h5").steps() for d in "ac")
+    assert sa is not None and sc is not None and not np.array_equal(sa[0], sc[0])  # actions
+
+
+def test_the_pipeline_acts_one_round_stale_and_learns_while_the_next_round_runs(tmp_path: Path) -> None:
+    """Rounds 1–3, 4, 5–7, 8, 9–11 (evaluations every 4): rounds 0 and 1 act with the initial
+    weights, round r+1 with the weights from before round r was learnt; every round but the first
+    comes with the learner's steps on the round before, which start unlearnt."""
+    cfg = PIPE3.model_copy(update={"learning_starts": 0})
+    calls: list[tuple[list[int], str, int]] = []
+    learnt: list[int] = []
+
+    def spy(jobs: Sequence[ActorJob], meanwhile: Iterator[Any] | None = None) -> list[ActorEpisode]:
+        steps = 0
+        if meanwhile is not None:
+            for _ in meanwhile:
+                steps += 1
+        calls.append(([j.index for j in jobs], _sha(jobs[0].policy), steps))
+        assert len({_sha(j.policy) for j in jobs}) == 1
+        return _fresh_envs_reversed(jobs)
+
+    def progress(row: dict[str, Any]) -> None:
+        learnt.append(row["episode"])
+
+    train(Corridor, "corridor", cfg, 11, 0, tmp_path, collector=spy, progress=progress)
+    assert [c[0] for c in calls] == [[0, 1, 2], [3], [4, 5, 6], [7], [8, 9, 10]]
+    assert [c[2] for c in calls] == [0, 3, 1, 3, 1]  # the learner's episodes of the round before
+    hashes = [c[1] for c in calls]
+    assert hashes[0] == hashes[1]  # round 1 was collected while round 0 was being learnt
+    assert len(set(hashes[1:])) == 4  # then new weights every round
+    assert learnt == list(range(1, 12))
+    log = read_trainlog(tmp_path / "train.h5")
+    assert log.evals()["episode"].tolist() == [4, 8, 11]
+    eps = log.episodes()["epsilon"].tolist()
+    assert eps == epsilons(cfg.epsilon_start, cfg.epsilon_decay, cfg.epsilon_min, 11)
+    # the checkpoint holds the weights the next round would act with: from before round 9–11
+    assert load_checkpoint(tmp_path / "latest.pt")["actor_policy"].numpy().tobytes() != b""
+
+
+def test_the_pipeline_learns_the_corridor(tmp_path: Path) -> None:
+    cfg = TOY.model_copy(update={"actors": 4, "pipeline": True})
+    res = train(Corridor, "corridor", cfg, 150, 3, tmp_path)
+    ev = read_trainlog(tmp_path / "train.h5").evals()
+    assert ev["success_rate"][0] <= 0.2
+    assert ev["success_rate"][-3:].mean() >= 0.9
+    assert res.best_eval is not None and res.best_eval.success_rate == 1.0
+
+
+@pytest.mark.parametrize("cut_at", ["collect", "learning"])
+def test_an_interrupted_pipelined_run_resumes_exactly(tmp_path: Path, cut_at: str) -> None:
+    """Ctrl-C while the third round is collected — before, or in the middle of, the learner's steps
+    on the second — saves the state after the rounds learnt; resuming gives the uninterrupted run."""
+    train(Corridor, "corridor", PIPE3, 11, 5, tmp_path / "straight", record_steps=True)
+    n = [0]
+
+    def dies_in_round_3(
+        jobs: Sequence[ActorJob], meanwhile: Iterator[Any] | None = None
+    ) -> list[ActorEpisode]:
+        n[0] += 1
+        if n[0] == 3:
+            if cut_at == "learning":
+                assert meanwhile is not None
+                next(meanwhile)
+            raise KeyboardInterrupt
+        return _fresh_envs_reversed(jobs, meanwhile)
+
+    with pytest.raises(KeyboardInterrupt):
+        train(
+            Corridor, "corridor", PIPE3, 11, 5, tmp_path / "cut", record_steps=True, collector=dies_in_round_3
+        )
+    # round 3 (episodes 5–7) was being collected while round 2 (episode 4) was learnt: 3 episodes done
+    assert load_checkpoint(tmp_path / "cut" / "latest.pt")["episodes_done"] == 3
+    assert len(read_trainlog(tmp_path / "cut" / "train.h5").episodes()["episode"]) == 3
+    train(Corridor, "corridor", PIPE3, 11, 5, tmp_path / "cut", resume=True, record_steps=True)
+    _assert_same_run(tmp_path / "straight", tmp_path / "cut")
+    _assert_same_actor_weights(tmp_path / "straight", tmp_path / "cut")
+
+
+def test_a_pipelined_run_continued_from_an_evaluation_equals_one_run(tmp_path: Path) -> None:
+    train(Corridor, "corridor", PIPE3, 11, 4, tmp_path / "one", record_steps=True)
+    train(Corridor, "corridor", PIPE3, 8, 4, tmp_path / "two", record_steps=True)
+    train(Corridor, "corridor", PIPE3, 11, 4, tmp_path / "two", resume=True, record_steps=True)
+    _assert_same_run(tmp_path / "one", tmp_path / "two")
+    _assert_same_actor_weights(tmp_path / "one", tmp_path / "two")
+
+
+def test_a_pipelined_checkpoint_without_actor_weights_is_refused(tmp_path: Path) -> None:
+    import torch
+
+    from stiffrl.experiments.train import TrainError
+
+    train(Corridor, "corridor", PIPE3, 4, 4, tmp_path)
+    ck = torch.load(tmp_path / "latest.pt", weights_only=True)
+    del ck["actor_policy"]
+    torch.save(ck, tmp_path / "latest.pt")
+    with pytest.raises(TrainError, match="no actor weights"):
+        train(Corridor, "corridor", PIPE3, 8, 4, tmp_path, resume=True)
+
+
+def test_the_collector_evaluator_equals_the_greedy_evaluation(tmp_path: Path) -> None:
+    """Evaluations on the actors' collector (ε = 0) give evaluate_greedy's numbers, bit for bit."""
+    from stiffrl.agents.dqn import DQNAgent
+
+    agent = DQNAgent(6, 3, TINY, 7)
+    for _ in range(40):  # some learning, so that the greedy policy is not trivial
+        o = np.eye(6, dtype=np.float32)[np.random.default_rng(len(agent.buffer)).integers(6)]
+        agent.observe(o, 2, 0.5, o, False)
+    seeds = [11, 12, 13, 14, 15]
+    want = evaluate_greedy(lambda o: agent.act(o, greedy=True), Corridor(), seeds)
+    assert collector_evaluator(local_collector(Corridor()))(agent, seeds) == want
+    assert collector_evaluator(_fresh_envs_reversed)(agent, seeds) == want
+
+
+@pytest.mark.slow
+def test_train_with_the_pipeline_gives_the_same_run_folder_on_1_and_2_processes(tmp_path: Path) -> None:
+    """`stiffrl train` on the simulator with dqn.actors: 2 and dqn.pipeline: true: the learner
+    overlaps the next round on two worker processes, or runs before it in this one; the run
+    folders are identical but for wall-clock fields."""
+    task = tmp_path / "peg-smoke-pipe.yaml"
+    task.write_text(
+        f"extends: {ROOT / 'tasks' / 'peg-smoke.yaml'}\nname: peg-smoke-pipe\n"
+        "dqn:\n  actors: 2\n  pipeline: true\n  eval_every_episodes: 3\n"
+    )
+    runner = CliRunner()
+    runs = []
+    for workers in (1, 2):
+        out = tmp_path / f"w{workers}"
+        args = [
+            "train",
+            str(task),
+            "--episodes",
+            "5",
+            "--seed",
+            "3",
+            "--out",
+            str(out),
+            "--workers",
+            str(workers),
+        ]
+        res = runner.invoke(app, args)
+        assert res.exit_code == 0, res.output
+        (run,) = out.iterdir()
+        runs.append(run)
+    _assert_same_run(*runs)
+    _assert_same_actor_weights(*runs)
+    assert read_trainlog(runs[0] / "train.h5").evals()["episode"].tolist() == [3, 5]
