@@ -125,6 +125,12 @@ def test_minimal_task_validates(tmp_path: Path) -> None:
         (MINIMAL.replace("10.07}", "10.07, peg_hull_vertices: 8}"), "geometry.peg_hull_vertices"),
         (MINIMAL + "diagnostics: {penetration_check: always}\n", "diagnostics.penetration_check"),
         (MINIMAL + "spiral: {stiffness: K7}\n", "spiral.stiffness: no matrix named 'K7'"),
+        (MINIMAL + "dqn: {pipeline: true}\n", "dqn: pipeline: true needs actors ≥ 2"),
+        (MINIMAL + "dqn: {pipeline: true, actors: 1}\n", "dqn: pipeline: true needs actors ≥ 2"),
+        (
+            MINIMAL + "dqn: {pipeline: sometimes, actors: 2}\n",
+            "dqn.pipeline: Input should be a valid boolean",
+        ),
         (MINIMAL + "spiral: {center: middle}\n", "spiral.center"),
         (
             MINIMAL + "oracle: {roles: {both_off: K4, y_aligned: K4, x_aligned: K4, captured: hold}}\n",
@@ -187,3 +193,9 @@ def test_design_spec(tmp_path: Path) -> None:
     bad = _write(tmp_path, "name: K\naxes: {x: {wrench: 1, deformation_mm_mrad: [1, 0, 0, 0, 0, 0]}}\n")
     with pytest.raises(TaskError, match="axes is missing y, z, rx, ry, rz"):
         load_design_spec(bad)
+
+
+def test_pipeline_with_actors_validates(tmp_path: Path) -> None:
+    t = load_task(_write(tmp_path, MINIMAL + "dqn: {pipeline: true, actors: 2}\n"))
+    assert t.dqn.pipeline and t.dqn.actors == 2
+    assert load_task(_write(tmp_path, MINIMAL, "plain.yaml")).dqn.pipeline is False  # the default
