@@ -1,28 +1,127 @@
 """Training throughput with parallel actors: episodes per minute on 1 and on W processes.
 
-    python benchmarks/actors_scaling.py tasks/peg.yaml --episodes 24 --actors 2 --workers 1,2
+    python benchmarks/actors_scaling.py tasks/peg.yaml --episodes 24 --actors 2 --workers 1,2 \\
+        --schedules rounds,pipeline --repeats 3
 
-For each worker count, trains ``--episodes`` episodes of the task with ``dqn.actors`` set to
-``--actors`` (one greedy evaluation, of ``--eval-episodes``, at the end), prints the episodes per
-minute over the whole call — worker start-up and the evaluation included — and checks that the runs
-are identical (the per-episode log but for wall-clock columns, and the final weights).
+For each schedule (``rounds``: ``dqn.pipeline: false``, every round acts with the weights after all
+earlier rounds; ``pipeline``: ``dqn.pipeline: true``, the learner learns round r while the actors
+collect round r+1) and each worker count, trains ``--episodes`` episodes of the task with
+``dqn.actors`` set to ``--actors`` (one greedy evaluation, of ``--eval-episodes``, at the end), the
+way ``stiffrl train --workers W`` does, ``--repeats`` times (the worker counts interleaved, so that
+a change of the machine's load hits them alike). It prints, per schedule and worker count, the best
+episodes per minute over the whole call — worker start-up and the evaluation included — and the
+ratio of the best rates, checks that the runs of one schedule are identical for every worker count
+(the per-episode log but for wall-clock columns, the final weights), and says where the time of
+each run on W > 1 went. The load average is printed before and after: the rates are only as good as
+the machine was quiet.
 """
 
 from __future__ import annotations
 
 import argparse
+import os
 import tempfile
 import time
+from collections.abc import Callable, Iterator, Sequence
+from dataclasses import dataclass, field
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 import torch
 
 from stiffrl.config import load_task
 from stiffrl.experiments import train as tr
-from stiffrl.experiments.actors import parallel_collector
+from stiffrl.experiments.actors import ActorEpisode, ActorJob, Collector, parallel_collector
 from stiffrl.experiments.backends import LocalBackend
 from stiffrl.io.trainlog import read_trainlog
+
+
+@dataclass
+class _Times:
+    """Where one run's wall time went (seconds)."""
+
+    collect: list[float] = field(default_factory=list)  # each collect call's wall time
+    meanwhile: list[float] = field(default_factory=list)  # of which the learner's steps
+    slowest: list[float] = field(default_factory=list)  # the round's slowest episode (worker wall)
+    episodes: list[float] = field(default_factory=list)  # the round's episodes' worker walls, summed
+    evaluation: float = 0.0
+
+
+def _timed_steps(steps: Iterator[Any], acc: list[float]) -> Iterator[Any]:
+    while True:
+        t0 = time.perf_counter()
+        try:
+            x = next(steps)
+        except StopIteration:
+            acc[0] += time.perf_counter() - t0
+            return
+        acc[0] += time.perf_counter() - t0
+        yield x
+
+
+def _timed_collector(collect: Collector, times: _Times) -> Collector:
+    def timed(jobs: Sequence[ActorJob], meanwhile: Iterator[Any] | None = None) -> list[ActorEpisode]:
+        acc = [0.0]
+        t0 = time.perf_counter()
+        out = collect(jobs, _timed_steps(meanwhile, acc) if meanwhile is not None else None)
+        times.collect.append(time.perf_counter() - t0)
+        times.meanwhile.append(acc[0])
+        walls = [e.wall_s for e in out]
+        times.slowest.append(max(walls, default=0.0))
+        times.episodes.append(sum(walls))
+        return out
+
+    return timed
+
+
+def _timed_evaluator(evaluate: Callable[..., Any], times: _Times) -> Callable[..., Any]:
+    def timed(agent: Any, seeds: Sequence[int]) -> Any:
+        t0 = time.perf_counter()
+        out = evaluate(agent, seeds)
+        times.evaluation += time.perf_counter() - t0
+        return out
+
+    return timed
+
+
+def _run(task: Any, workers: int, episodes: int, seed: int, run_dir: Path) -> tuple[float, _Times, Any]:
+    """One training run as ``stiffrl train --workers W`` makes it; (wall s, times, result)."""
+    times = _Times()
+    with LocalBackend(workers) as engine:
+        collector = evaluator = None
+        if workers > 1:  # as the CLI wires it: actors and evaluations on the same worker processes
+            collector = _timed_collector(parallel_collector(task, engine), times)
+            evaluator = _timed_evaluator(tr.collector_evaluator(collector), times)
+        t0 = time.perf_counter()
+        result = tr.train_task(task, seed, run_dir, episodes, collector=collector, evaluator=evaluator)
+        wall = time.perf_counter() - t0
+    return wall, times, result
+
+
+def _breakdown(wall: float, times: _Times, result: Any, workers: int) -> str:
+    """Where a run on worker processes spent its wall time."""
+    n_eval = 1  # the evaluation's collect call is the last one
+    rounds = len(times.collect) - n_eval
+    first_start = times.collect[0] - times.slowest[0]  # the pool's start: spawn, imports, env builds
+    waiting = sum(c - m for c, m in zip(times.collect[:rounds], times.meanwhile[:rounds], strict=True))
+    learner_in_rounds = sum(times.meanwhile[:rounds])
+    learner_alone = result.time_in_learning_s - learner_in_rounds
+    idle = sum(workers * s - e for s, e in zip(times.slowest[:rounds], times.episodes[:rounds], strict=True))
+    rest = wall - sum(times.collect[:rounds]) - learner_alone - times.evaluation
+    return (
+        f"{wall:.1f} s = waiting for the actors {waiting:.1f} (of which the pool's start {first_start:.1f})"
+        f" + learner {learner_alone:.1f} between rounds, {learner_in_rounds:.1f} while they ran"
+        f" + evaluation {times.evaluation:.1f} + the rest {rest:.1f};"
+        f" workers idle for a round's slowest episode {idle:.1f} worker-s over {rounds} rounds"
+    )
+
+
+def _same(a: tuple[Any, Any], b: tuple[Any, Any]) -> bool:
+    (la, ca), (lb, cb) = a, b
+    return all(np.array_equal(la[k], lb[k], equal_nan=True) for k in la if k != "wall_s") and all(
+        torch.equal(ca["agent"]["q"][k], cb["agent"]["q"][k]) for k in ca["agent"]["q"]
+    )
 
 
 def main() -> int:
@@ -31,47 +130,74 @@ def main() -> int:
     ap.add_argument("--episodes", type=int, default=24)
     ap.add_argument("--actors", type=int, default=2)
     ap.add_argument("--workers", default="1,2")
+    ap.add_argument(
+        "--schedules", default="rounds,pipeline", help="rounds, pipeline or both (comma-separated)"
+    )
+    ap.add_argument(
+        "--repeats", type=int, default=3, help="runs per schedule and worker count (the best counts)"
+    )
     ap.add_argument("--eval-episodes", type=int, default=2)
     ap.add_argument("--seed", type=int, default=1)
     args = ap.parse_args()
     torch.set_num_threads(1)
-    task = load_task(args.task)
-    dqn = task.dqn.model_copy(
-        update={
-            "actors": args.actors,
-            "eval_every_episodes": args.episodes,
-            "eval_episodes": args.eval_episodes,
-        }
-    )
-    task = task.model_copy(update={"dqn": dqn})
-    rows = []
+    worker_counts = [int(x) for x in args.workers.split(",")]
+    schedules = [s.strip() for s in args.schedules.split(",")]
+    if set(schedules) - {"rounds", "pipeline"} or args.repeats < 1:
+        ap.error("--schedules: rounds and/or pipeline; --repeats ≥ 1")
+    base_task = load_task(args.task)
+    from stiffrl.envs.insertion import InsertionEnv
+
+    InsertionEnv(base_task, diagnostics=False).close()  # imports and first-build costs, for no run
+    print(f"load average before: {' '.join(f'{x:.2f}' for x in os.getloadavg())} ({os.cpu_count()} CPUs)")
+    summary = []
     with tempfile.TemporaryDirectory() as scratch:
-        for w in (int(x) for x in args.workers.split(",")):
-            run_dir = Path(scratch) / f"w{w}"
-            with LocalBackend(w) as engine:
-                collector = parallel_collector(task, engine) if w > 1 else None
-                evaluator = tr.parallel_evaluator(task, engine) if w > 1 else None
-                t0 = time.perf_counter()
-                tr.train_task(
-                    task, args.seed, run_dir, args.episodes, collector=collector, evaluator=evaluator
-                )
-            log = read_trainlog(run_dir / "train.h5").episodes()
-            ck = tr.load_checkpoint(run_dir / "latest.pt")
-            rows.append((w, log, ck, time.perf_counter() - t0))
-            wall = rows[-1][3]
-            steps = int(log["steps"].sum())
-            rate = 60 * args.episodes / wall
-            print(
-                f"workers {w}:"
-                f" {args.episodes} episodes ({steps} steps), {wall:.1f} s: {rate:.1f} episodes / min"
+        for schedule in schedules:
+            dqn = base_task.dqn.model_copy(
+                update={
+                    "actors": args.actors,
+                    "pipeline": schedule == "pipeline",
+                    "eval_every_episodes": args.episodes,
+                    "eval_episodes": args.eval_episodes,
+                }
             )
-    base = rows[0]
-    for w, log, ck, wall in rows[1:]:
-        same = all(np.array_equal(base[1][k], log[k], equal_nan=True) for k in log if k != "wall_s") and all(
-            torch.equal(base[2]["agent"]["q"][k], ck["agent"]["q"][k]) for k in ck["agent"]["q"]
-        )
-        verdict = "identical" if same else "DIFFER"
-        print(f"workers {w} vs {base[0]}: {base[3] / wall:.2f}× the rate; runs {verdict}")
+            task = base_task.model_copy(update={"dqn": dqn})
+            best: dict[int, float] = {}
+            best_run: dict[int, float] = {}  # the rate without the worker pool's start
+            runs: dict[int, tuple[Any, Any]] = {}
+            for rep in range(args.repeats):
+                for w in worker_counts:
+                    run_dir = Path(scratch) / f"{schedule}-w{w}-{rep}"
+                    wall, times, result = _run(task, w, args.episodes, args.seed, run_dir)
+                    log = read_trainlog(run_dir / "train.h5").episodes()
+                    runs.setdefault(w, (log, tr.load_checkpoint(run_dir / "latest.pt")))
+                    rate = 60 * args.episodes / wall
+                    best[w] = max(best.get(w, 0.0), rate)
+                    start = times.collect[0] - times.slowest[0] if w > 1 else 0.0
+                    best_run[w] = max(best_run.get(w, 0.0), 60 * args.episodes / (wall - start))
+                    steps = int(log["steps"].sum())
+                    line = f"{schedule} workers {w} run {rep + 1}: {args.episodes} episodes ({steps} steps), "
+                    line += f"{rate:.1f} episodes/min"
+                    if w > 1:
+                        line += f"; {_breakdown(wall, times, result, w)}"
+                    else:
+                        line += (
+                            f"; {wall:.1f} s = env {result.time_in_env_s:.1f} + learner"
+                            f" {result.time_in_learning_s:.1f} + the rest"
+                            f" {wall - result.time_in_env_s - result.time_in_learning_s:.1f}"
+                        )
+                    print(line, flush=True)
+            w0 = worker_counts[0]
+            for w in worker_counts[1:]:
+                verdict = "identical" if _same(runs[w0], runs[w]) else "DIFFER"
+                summary.append(
+                    f"{schedule}: best of {args.repeats}: workers {w0} {best[w0]:.1f}, workers {w}"
+                    f" {best[w]:.1f} episodes/min: {best[w] / best[w0]:.2f}×"
+                    f" (without the pool's start: {best_run[w0]:.1f}, {best_run[w]:.1f}:"
+                    f" {best_run[w] / best_run[w0]:.2f}×); runs {verdict}"
+                )
+    for line in summary:
+        print(line)
+    print(f"load average after: {' '.join(f'{x:.2f}' for x in os.getloadavg())}")
     return 0
 
 

@@ -11,7 +11,9 @@ from collections.abc import Iterator
 from pathlib import Path
 from typing import Any
 
+import numpy as np
 import pytest
+import torch
 from typer.testing import CliRunner
 
 from stiffrl.cli import app
@@ -19,6 +21,7 @@ from stiffrl.config import load_task
 from stiffrl.experiments import backends as be
 from stiffrl.experiments import rollout as ro
 from stiffrl.io.results import read_sweep
+from stiffrl.io.trainlog import read_trainlog
 
 ray = pytest.importorskip("ray")
 
@@ -115,3 +118,32 @@ def test_a_ray_worker_killed_mid_episode_is_retried() -> None:
     records = ro.run_episodes(task, "random", jobs, workers=be.RayBackend(workers=2), on_result=kill_on_first)
     assert killed, "no Ray worker was running an episode"
     assert _rows(records) == _rows(reference)
+
+
+def test_pipelined_training_actors_on_ray_give_the_local_run(tmp_path: Path) -> None:
+    """`train --backend ray` with dqn.actors: 2 and dqn.pipeline: true: the rounds' episodes and
+    the evaluations run as Ray tasks (the workers keep their env across rounds) while the learner
+    learns; the run folder is the one `--workers 1` makes, but for wall-clock fields."""
+    task = tmp_path / "peg-smoke-pipe.yaml"
+    task.write_text(f"extends: {SMOKE}\nname: peg-smoke-pipe\ndqn:\n  actors: 2\n  pipeline: true\n")
+    runs = []
+    for extra in (["--workers", "1"], ["--backend", "ray", "--workers", "2"]):
+        out = tmp_path / extra[-1]
+        args = ["train", str(task), "--episodes", "4", "--seed", "3", "--out", str(out), *extra]
+        res = runner.invoke(app, args)
+        assert res.exit_code == 0, res.output
+        (run,) = out.iterdir()
+        runs.append(run)
+    (la, ca), (lb, cb) = (
+        (read_trainlog(r / "train.h5"), torch.load(r / "latest.pt", weights_only=True)) for r in runs
+    )
+    ea, eb = la.episodes(), lb.episodes()
+    assert len(ea["episode"]) == 4
+    for k in ea:
+        if k != "wall_s":
+            assert np.array_equal(ea[k], eb[k], equal_nan=True), k
+    assert la.evals() is not None and all(
+        np.array_equal(la.evals()[k], lb.evals()[k], equal_nan=True) for k in la.evals()
+    )
+    assert all(torch.equal(ca["agent"]["q"][k], cb["agent"]["q"][k]) for k in ca["agent"]["q"])
+    assert torch.equal(ca["actor_policy"], cb["actor_policy"])

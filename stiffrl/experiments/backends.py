@@ -389,6 +389,9 @@ class RayBackend(Backend):
         self._ray = import_ray()
         self._depth = 0
         self._started = False
+        #: while entered: each (hashable) Work's object ref and token, so that the workers keep the
+        #: state they set up across map calls (the rounds of training actors)
+        self._kept: dict[Work, tuple[Any, str]] = {}
 
     def describe(self) -> str:
         if self.address is None:
@@ -432,6 +435,8 @@ class RayBackend(Backend):
 
     def __exit__(self, *exc: object) -> None:
         self._depth -= 1
+        if self._depth == 0:
+            self._kept = {}
         if self._depth == 0 and self._started:
             self._ray.shutdown()
             self._started = False
@@ -459,8 +464,10 @@ class RayBackend(Backend):
             _drain(meanwhile)
             return []
         task = ray.remote(num_cpus=1, max_retries=self.retries)(_ray_run)
-        work_ref = ray.put(work)
-        token = uuid.uuid4().hex
+        kept = self._kept.get(work) if self._depth > 1 and _hashable(work) else None
+        work_ref, token = kept or (ray.put(work), uuid.uuid4().hex)
+        if self._depth > 1 and _hashable(work):  # entered by the caller too (map enters once itself)
+            self._kept[work] = (work_ref, token)
         refs = {task.remote(work_ref, token, job): k for k, job in enumerate(jobs)}
         try:
             _drain(meanwhile)  # every job is with Ray's scheduler already
