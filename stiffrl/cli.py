@@ -585,12 +585,10 @@ def train(
             from stiffrl.experiments.actors import parallel_collector
 
             spread = engine.workers > 1 or engine.name != "local"  # evaluations and actors on the workers
-            actors = parallel_collector(t, engine) if spread and t.dqn.actors > 1 else None
-            evaluator = None
-            if actors is not None:  # the evaluations on the actors' workers: no pool of their own
-                evaluator = tr.collector_evaluator(actors)
-            elif spread:
-                evaluator = tr.parallel_evaluator(t, engine)
+            # the evaluations as greedy actor episodes on the actors' workers: one pool for the run
+            on_workers = parallel_collector(t, engine) if spread else None
+            evaluator = tr.collector_evaluator(on_workers) if on_workers is not None else None
+            actors = on_workers if t.dqn.actors > 1 else None
             with _exit_130_on_ctrl_c(lambda exc: interrupted):  # train_task saved on its way out
                 result = tr.train_task(
                     t,

@@ -30,3 +30,8 @@ def die_always(state: Folder, job: int) -> int:
     if job == 1:
         os._exit(3)
     return job
+
+
+def pid(state: Folder, job: int) -> int:
+    """The worker process's id."""
+    return os.getpid()

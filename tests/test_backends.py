@@ -13,7 +13,7 @@ from typing import Any
 
 import numpy as np
 import pytest
-from _jobs import Folder, die_always, die_once
+from _jobs import Folder, die_always, die_once, pid
 from typer.testing import CliRunner
 
 from stiffrl.cli import app
@@ -55,6 +55,52 @@ def test_a_job_that_keeps_killing_its_worker_gives_up_after_the_retries(tmp_path
     with pytest.raises(be.WorkerLost, match=r"job 1: its worker process died 2 times; giving up"):
         backend.map(be.Work(Folder, die_always, (str(tmp_path),), "job"), [0, 1, 2])
     assert backend.lost_workers == 2
+
+
+@pytest.mark.parametrize("workers", [1, 2])
+def test_meanwhile_steps_all_run_beside_the_jobs(tmp_path: Path, workers: int) -> None:
+    """``map(…, meanwhile=steps)``: every step runs once, the jobs' results come back in order."""
+    done: list[int] = []
+
+    def steps() -> Any:
+        for k in range(5):
+            done.append(k)
+            yield
+
+    with be.LocalBackend(workers) as backend:
+        out = backend.map(be.Work(Folder, die_once, (str(tmp_path),)), [0, 1, 3, 4, 5], meanwhile=steps())
+    assert out == [(k, k * k) for k in [0, 1, 3, 4, 5]]
+    assert done == [0, 1, 2, 3, 4]
+
+
+def test_an_error_in_the_meanwhile_steps_stops_the_jobs(tmp_path: Path) -> None:
+    def steps() -> Any:
+        yield
+        raise RuntimeError("the learner failed")
+
+    with be.LocalBackend(2) as backend:
+        work = be.Work(Folder, die_once, (str(tmp_path),))
+        with pytest.raises(RuntimeError, match="the learner failed"):
+            backend.map(work, [0, 1, 3, 4], meanwhile=steps())
+        assert work not in (backend._kept or {})  # its pool was stopped, not kept
+
+
+def test_a_backend_context_keeps_few_pools(tmp_path: Path) -> None:
+    """A Work whose args change every call (a policy in the setup) gets a new pool each time: the
+    context keeps the two most recently used and stops the others' processes."""
+    works = [be.Work(Folder, pid, (str(tmp_path / str(i)),)) for i in range(3)]
+    with be.LocalBackend(2) as backend:
+        first = set(backend.map(works[0], [0, 1, 2, 3]))
+        backend.map(works[1], [0, 1])
+        assert len(backend._kept or {}) == 2
+        backend.map(works[2], [0, 1])
+        assert list(backend._kept or {}) == works[1:]
+        again = set(backend.map(works[1], [0, 1, 2, 3]))  # still kept: the same processes
+        assert len(backend._kept or {}) == 2
+    for p in first:
+        with pytest.raises(ProcessLookupError):
+            os.kill(p, 0)
+    assert again and not again & first
 
 
 def test_a_worker_killed_mid_episode_changes_nothing() -> None:

@@ -47,6 +47,8 @@ BACKENDS = ("local", "ray")
 RAY_INSTALL_HINT = 'pip install "stiffrl[ray]"'
 DEFAULT_RETRIES = 2
 """Times a job is re-run after its worker process died (so at most 3 attempts)."""
+KEPT_POOLS = 2
+"""Worker pools a :class:`LocalBackend` context keeps (the least recently used beyond: shut down)."""
 
 
 class BackendError(RuntimeError):
@@ -255,6 +257,9 @@ class LocalBackend(Backend):
             _kill_pool(pool)
         elif self._kept is not None and _hashable(work):
             self._kept[work] = pool  # idle workers, their state set up: the next map reuses them
+            while len(self._kept) > KEPT_POOLS:  # a Work seen once (its args changed) must not pile up
+                oldest = next(iter(self._kept))
+                self._kept.pop(oldest).shutdown(wait=True)
         else:
             pool.shutdown(wait=True)  # the workers are idle: let them exit on their own
 
