@@ -146,6 +146,8 @@ dqn:                                # assumption: all of it (DESIGN §5 starting
   grad_clip: 10.0
   eval_every_episodes: 25           # greedy evaluation on held-out seeds; best.pt is the best of these
   eval_episodes: 20
+  actors: 1                         # episodes per round of actors (train --workers spreads a round over processes); 1 = the classic loop, the learner acts at every step
+  pipeline: false                   # assumption: true (with actors ≥ 2) = round r+1 is collected with the weights from before round r was learnt, while the learner learns round r, so no core waits for the learner (docs/actors.md); its cost in episodes to converge on this task is not measured yet
 
 oracle:                             # assumption: the privileged baseline's thresholds (DESIGN §3 prototype values)
   align_mm: 0.3

@@ -483,7 +483,9 @@ def _pipelined_round(
 
     def learn() -> Iterator[None]:
         for job, ep in zip(jobs, episodes, strict=True):
-            out.append(_learn_episode(agent, ep, job.epsilon, run.clock, record_steps, episode_info))
+            yield from _learn_episode_steps(
+                agent, ep, job.epsilon, run.clock, record_steps, episode_info, out
+            )
             yield
 
     weights = policy_bytes(agent)  # the next round acts with the weights from before this learning
@@ -497,6 +499,10 @@ def _pipelined_round(
     return out, weights
 
 
+LEARN_STEP = 32
+"""Transitions the learner takes between two looks at the workers (``dqn.pipeline``)."""
+
+
 def _learn_episode(
     agent: DQNAgent,
     ep: ActorEpisode,
@@ -506,6 +512,21 @@ def _learn_episode(
     episode_info: Callable[[dict[str, Any]], dict[str, Any]] | None,
 ) -> _Episode:
     """The learner's side of one actor episode: every transition observed, then the episode ended."""
+    out: list[_Episode] = []
+    drain(_learn_episode_steps(agent, ep, epsilon, clock, record_steps, episode_info, out))
+    return out[0]
+
+
+def _learn_episode_steps(
+    agent: DQNAgent,
+    ep: ActorEpisode,
+    epsilon: float,
+    clock: _Clock,
+    record_steps: bool,
+    episode_info: Callable[[dict[str, Any]], dict[str, Any]] | None,
+    out: list[_Episode],
+) -> Iterator[None]:
+    """:func:`_learn_episode` in steps of :data:`LEARN_STEP` transitions; appends the row to ``out``."""
     assert agent.epsilon == epsilon, "the actors' ε schedule and the agent's diverged"
     t0 = time.perf_counter()
     losses = []
@@ -513,6 +534,10 @@ def _learn_episode(
         loss = agent.observe(ep.obs[t], a, float(ep.rewards[t]), ep.obs[t + 1], bool(ep.terminated[t]))
         if loss is not None:
             losses.append(loss)
+        if (t + 1) % LEARN_STEP == 0:
+            clock.learn += time.perf_counter() - t0
+            yield
+            t0 = time.perf_counter()
     agent.end_episode()
     clock.learn += time.perf_counter() - t0
     clock.env += ep.env_s
@@ -530,8 +555,13 @@ def _learn_episode(
         "env_steps": agent.env_steps,
     }
     keep = record_steps
-    return _Episode(
-        row, extra, ep.actions.tolist() if keep else None, [float(r) for r in ep.rewards] if keep else None
+    out.append(
+        _Episode(
+            row,
+            extra,
+            ep.actions.tolist() if keep else None,
+            [float(r) for r in ep.rewards] if keep else None,
+        )
     )
 
 

@@ -200,7 +200,8 @@ def test_the_pipeline_acts_one_round_stale_and_learns_while_the_next_round_runs(
 
     train(Corridor, "corridor", cfg, 11, 0, tmp_path, collector=spy, progress=progress)
     assert [c[0] for c in calls] == [[0, 1, 2], [3], [4, 5, 6], [7], [8, 9, 10]]
-    assert [c[2] for c in calls] == [0, 3, 1, 3, 1]  # the learner's episodes of the round before
+    # the learner's episodes of the round before, one step each (corridor episodes < LEARN_STEP transitions)
+    assert [c[2] for c in calls] == [0, 3, 1, 3, 1]
     hashes = [c[1] for c in calls]
     assert hashes[0] == hashes[1]  # round 1 was collected while round 0 was being learnt
     assert len(set(hashes[1:])) == 4  # then new weights every round
