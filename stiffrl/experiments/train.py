@@ -492,7 +492,9 @@ def _pipelined_round(
     start = run.done + len(jobs)
     if start < run.episodes:
         next_jobs = _round_jobs(agent, run, seed, start, weights)
-        pipe.in_hand = (next_jobs, collect(next_jobs, learn()))
+        steps = learn()
+        pipe.in_hand = (next_jobs, collect(next_jobs, steps))
+        drain(steps)  # a collector that left some of it
     else:
         drain(learn())
         pipe.in_hand = None
@@ -768,6 +770,8 @@ def train(
         collector: with ``cfg.actors`` > 1, collects each round's episodes (``jobs → episodes``, see
             :mod:`stiffrl.experiments.actors`), e.g. :func:`~stiffrl.experiments.actors.parallel_collector`
             (the same episodes on several processes); None: one after another on the training env.
+            With ``cfg.pipeline`` it also gets the learner's steps on the round before, to run
+            while the episodes run.
 
     Returns:
         The run's :class:`TrainResult`.
