@@ -681,15 +681,25 @@ class OracleRoles(_Model):
 class OracleConfig(_Model):
     """The privileged ``oracle`` baseline (not the paper's): it switches K from the *true* position.
 
-    ``roles.captured`` (K4) once the tip is within ``capture_radius_mm`` of the hole axis on both
-    axes or below the hole top by ``inserted_depth_mm``; ``roles.y_aligned`` (K2, slide +x) when
+    In both modes ``roles.captured`` (K4) once the tip is within ``capture_radius_mm`` of the hole
+    axis on both axes or below the hole top by ``inserted_depth_mm``. Otherwise, ``mode: roles``
+    (the default, the hole toward +x/−y as in the paper): ``roles.y_aligned`` (K2, slide +x) when
     aligned in y within ``align_mm``; ``roles.x_aligned`` (K3, slide −y) when aligned in x;
-    ``roles.both_off`` (K1) otherwise.
+    ``roles.both_off`` (K1) otherwise. ``mode: direction`` (any action set): the action whose
+    lateral motion — the deflection K⁻¹·(+1 N f_z) of a matrix, the direction of a ``position``
+    action — points closest to the hole, an axis within ``align_mm`` counting as aligned (zero).
     """
 
     align_mm: PositiveFloat = 0.3
     capture_radius_mm: PositiveFloat = 0.4
     inserted_depth_mm: PositiveFloat = 0.05
+    mode: Literal["roles", "direction"] = Field(
+        "roles",
+        description=(
+            "roles: the four roles below (the hole toward +x/−y); direction: the action that moves "
+            "the tip closest to the hole's direction, roles.captured once captured"
+        ),
+    )
     roles: OracleRoles = OracleRoles()
     alignment_action: str | None = Field(
         None, description="gear tasks: the matrix (e.g. K5) chosen once the tip is alignment_depth_mm down"
@@ -851,8 +861,13 @@ class Task(_Model):
                 f"deploy.safe_action: no action named {self.deploy.safe_action!r} "
                 f"(actions: {', '.join(names)})"
             )
-        for role, name in self.oracle.roles.model_dump().items():
-            if name not in names and self.oracle.roles != OracleRoles():  # the defaults name K1–K4
+        roles = self.oracle.roles.model_dump()
+        if self.oracle.mode == "direction":  # only the captured role is used
+            roles = {"captured": roles["captured"]}
+        for role, name in roles.items():
+            if name not in names and (
+                self.oracle.roles != OracleRoles() or self.oracle.mode == "direction"
+            ):  # the defaults name K1–K4
                 raise ValueError(
                     f"oracle.roles.{role}: no action named {name!r} (actions: {', '.join(names)})"
                 )

@@ -15,6 +15,7 @@ from typing import Any, Protocol
 import numpy as np
 
 from stiffrl.config import Task
+from stiffrl.control import stiffness as stf
 from stiffrl.envs.episode import ReferenceCommand
 
 
@@ -37,12 +38,45 @@ def _index(task: Task, name: str) -> int:
     return names.index(name)
 
 
-class OraclePolicy:
-    """K from the true hole position (``task.oracle`` thresholds; DESIGN §3's prototype oracle).
+#: A matrix slides the tip when its lateral deflection under +1 N f_z is at least this fraction of
+#: its whole deflection (K4 = diag(300, 300, 800) has none).
+_SLIDE_FRACTION = 1e-3
 
-    K4 when within the capture radius on both axes or already below the hole top; K2 (slide +x) when
-    aligned in y; K3 (slide −y) when aligned in x; K1 (slide +x and −y) otherwise. Which action
-    plays each role is ``task.oracle.roles`` (for the conventional method: hold, +x, −y, +x−y).
+
+def lateral_directions(task: Task) -> list[np.ndarray | None]:
+    """Per action, the unit x-y direction it moves the tip, or None for one that does not slide.
+
+    Stiffness actions: the x-y part of the deflection K⁻¹·(0, 0, +1 N, 0, 0, 0) — the contact force
+    of the surface pushing the peg up while the descending reference presses it down (the nominal
+    K of a time-varying one); ``stiffrl design-stiffness`` prints the same deflection. ``position``
+    actions: their ``directions`` (a hold, (0, 0), does not slide).
+    """
+    if task.method == "position":
+        assert task.position is not None
+        moves = [np.asarray(v, dtype=float) for v in task.position.directions.values()]
+        return [m / float(np.hypot(*m)) if np.hypot(*m) > 0.0 else None for m in moves]
+    out: list[np.ndarray | None] = []
+    wrench = np.array([0.0, 0.0, 1.0, 0.0, 0.0, 0.0])
+    for _, k in stf.action_set(task.stiffness):
+        dx = np.linalg.solve(stf.nominal_stiffness(k), wrench)
+        lateral = float(np.hypot(dx[0], dx[1]))
+        out.append(dx[:2] / lateral if lateral > _SLIDE_FRACTION * float(np.linalg.norm(dx[:3])) else None)
+    return out
+
+
+class OraclePolicy:
+    """K from the true hole position (``task.oracle``; DESIGN §3's prototype oracle).
+
+    ``oracle.mode: roles`` (the default): K4 when within the capture radius on both axes or already
+    below the hole top; K2 (slide +x) when aligned in y; K3 (slide −y) when aligned in x; K1 (slide
+    +x and −y) otherwise. Which action plays each role is ``task.oracle.roles`` (for the
+    conventional method: hold, +x, −y, +x−y). It assumes the hole lies toward +x/−y of the tip.
+
+    ``oracle.mode: direction`` (any action set): ``roles.captured`` when captured as above;
+    otherwise the direction to the true hole, each axis within ``align_mm`` set to zero, and the
+    sliding action (:func:`lateral_directions`) whose direction has the largest cosine with it
+    (the first in action order on a tie); ``roles.captured`` if both axes are aligned.
+
     With ``oracle.alignment_action`` (gear tasks), that matrix once ``alignment_depth_mm`` below the
     top.
     """
@@ -54,13 +88,25 @@ class OraclePolicy:
         self.align = o.align_mm * 1e-3
         self.capture = o.capture_radius_mm * 1e-3
         self.inserted = o.inserted_depth_mm * 1e-3
+        self.mode = o.mode
         roles = o.roles
-        self.k1, self.k2, self.k3, self.k4 = (
-            _index(task, n) for n in (roles.both_off, roles.y_aligned, roles.x_aligned, roles.captured)
-        )
+        self.k4 = _index(task, roles.captured)
+        if self.mode == "roles":
+            self.k1, self.k2, self.k3 = (
+                _index(task, n) for n in (roles.both_off, roles.y_aligned, roles.x_aligned)
+            )
         # gear tasks: the alignment matrix (K5) once the bore is on the shaft
         self.k_align = None if o.alignment_action is None else _index(task, o.alignment_action)
         self.align_depth = o.alignment_depth_mm * 1e-3
+        skip = {self.k4, self.k_align}
+        dirs = lateral_directions(task) if self.mode == "direction" else []
+        self.slide_index = [i for i, d in enumerate(dirs) if d is not None and i not in skip]
+        self.slide_dirs = np.array([dirs[i] for i in self.slide_index]).reshape(-1, 2)
+        if self.mode == "direction" and not self.slide_index:
+            raise ValueError(
+                f"task {task.name!r}: oracle.mode direction needs an action that slides the tip "
+                "sideways (none of its actions does)"
+            )
 
     def reset(self, rng: np.random.Generator) -> None:
         del rng
@@ -71,11 +117,21 @@ class OraclePolicy:
             return self.k_align
         if ez < -self.inserted or (abs(ex) < self.capture and abs(ey) < self.capture):
             return self.k4
+        if self.mode == "direction":
+            return self._toward(-ex, -ey)
         if abs(ey) < self.align:
             return self.k2
         if abs(ex) < self.align:
             return self.k3
         return self.k1
+
+    def _toward(self, dx: float, dy: float) -> int:
+        """The sliding action closest to the direction (dx, dy) to the hole (m)."""
+        want = np.array([0.0 if abs(dx) < self.align else dx, 0.0 if abs(dy) < self.align else dy])
+        norm = float(np.hypot(*want))
+        if norm == 0.0:
+            return self.k4
+        return self.slide_index[int(np.argmax(self.slide_dirs @ (want / norm)))]
 
 
 class FixedPolicy:
