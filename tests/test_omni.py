@@ -72,7 +72,9 @@ def test_the_oracle_inserts_where_the_paper_quadrant_has_no_matrix() -> None:
     """A hole toward −x and +y of the start (no matrix of K1–K4 slides that way): the direction
     oracle slides there with K1-x+y and inserts."""
     task = load_task(OMNI)
-    (rec,) = run_episodes(task, "oracle", make_jobs(3, 1, {"hole_error_mm": (-1.8, 1.6), "tilt_deg": 0.0}), record=True)
+    (rec,) = run_episodes(
+        task, "oracle", make_jobs(3, 1, {"hole_error_mm": (-1.8, 1.6), "tilt_deg": 0.0}), record=True
+    )
     assert rec.summary["success"], rec.summary
     names = [task.action_names[a] for a in rec.actions.tolist()]
     assert "K1-x+y" in names and names[-1] == "K4"

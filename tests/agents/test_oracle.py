@@ -1,4 +1,4 @@
-"""The privileged oracle: the paper's roles (the hole toward +x/−y) and the direction mode for any action set."""
+"""The privileged oracle: the paper's roles (the hole toward +x/−y), and the direction mode for any set."""
 
 from __future__ import annotations
 
@@ -55,7 +55,7 @@ def test_the_default_mode_is_roles() -> None:
 def test_direction_oracle_slides_toward_the_hole_in_each_of_8_directions(
     omni: OraclePolicy, angle_deg: int, dist_mm: float, skew_deg: float
 ) -> None:
-    """Within ±20° of a compass direction (the sectors are ±22.5°) the oracle picks that direction's matrix."""
+    """Within ±20° of a compass direction (its sector: ±22.5°) the oracle picks that direction's matrix."""
     a = math.radians(angle_deg + skew_deg)
     names = load_task(TASKS / "peg-omni.yaml").action_names
     hole = (dist_mm * math.cos(a), dist_mm * math.sin(a))
@@ -126,6 +126,8 @@ def test_direction_mode_needs_a_captured_action_and_a_sliding_one(tmp_path: Path
     bad_role = _variant(tmp_path, "peg", "oracle: {mode: direction, roles: {captured: K9}}\n")
     with pytest.raises(TaskError, match=r"oracle\.roles\.captured: no action named 'K9'"):
         load_task(bad_role)
-    only_k4 = _variant(tmp_path, "peg", "stiffness: {actions: [K4, K2]}\noracle: {mode: direction, roles: {captured: K2}}\n")
+    only_k4 = _variant(
+        tmp_path, "peg", "stiffness: {actions: [K4, K2]}\noracle: {mode: direction, roles: {captured: K2}}\n"
+    )
     with pytest.raises(ValueError, match="needs an action that slides the tip sideways"):
         OraclePolicy(load_task(only_k4))
