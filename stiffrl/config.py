@@ -682,17 +682,25 @@ class OracleConfig(_Model):
     """The privileged ``oracle`` baseline (not the paper's): it switches K from the *true* position.
 
     In both modes ``roles.captured`` (K4) once the tip is within ``capture_radius_mm`` of the hole
-    axis on both axes or below the hole top by ``inserted_depth_mm``. Otherwise, ``mode: roles``
-    (the default, the hole toward +x/−y as in the paper): ``roles.y_aligned`` (K2, slide +x) when
-    aligned in y within ``align_mm``; ``roles.x_aligned`` (K3, slide −y) when aligned in x;
-    ``roles.both_off`` (K1) otherwise. ``mode: direction`` (any action set): the action whose
-    lateral motion — the deflection K⁻¹·(+1 N f_z) of a matrix, the direction of a ``position``
-    action — points closest to the hole, an axis within ``align_mm`` counting as aligned (zero).
+    axis on both axes or below the hole top by ``inserted_depth_mm`` (unless that is null).
+    Otherwise, ``mode: roles`` (the default, the hole toward +x/−y as in the paper):
+    ``roles.y_aligned`` (K2, slide +x) when aligned in y within ``align_mm``; ``roles.x_aligned``
+    (K3, slide −y) when aligned in x; ``roles.both_off`` (K1) otherwise. ``mode: direction`` (any
+    action set): the action whose lateral motion — the deflection K⁻¹·(+1 N f_z) of a matrix, the
+    direction of a ``position`` action — points closest to the hole, an axis within ``align_mm``
+    counting as aligned (zero).
     """
 
     align_mm: PositiveFloat = 0.3
     capture_radius_mm: PositiveFloat = 0.4
-    inserted_depth_mm: PositiveFloat = 0.05
+    inserted_depth_mm: PositiveFloat | None = Field(
+        0.05,
+        description=(
+            "roles.captured once the tip is this far below the hole top, wherever it is laterally; "
+            "null: only the lateral capture counts (a tilted tip's centre dips below the top while "
+            "its edge still rests on the rim)"
+        ),
+    )
     mode: Literal["roles", "direction"] = Field(
         "roles",
         description=(

@@ -68,9 +68,10 @@ class OraclePolicy:
     """K from the true hole position (``task.oracle``; DESIGN §3's prototype oracle).
 
     ``oracle.mode: roles`` (the default): K4 when within the capture radius on both axes or already
-    below the hole top; K2 (slide +x) when aligned in y; K3 (slide −y) when aligned in x; K1 (slide
-    +x and −y) otherwise. Which action plays each role is ``task.oracle.roles`` (for the
-    conventional method: hold, +x, −y, +x−y). It assumes the hole lies toward +x/−y of the tip.
+    below the hole top (``inserted_depth_mm``; null: the capture radius alone); K2 (slide +x) when
+    aligned in y; K3 (slide −y) when aligned in x; K1 (slide +x and −y) otherwise. Which action
+    plays each role is ``task.oracle.roles`` (for the conventional method: hold, +x, −y, +x−y). It
+    assumes the hole lies toward +x/−y of the tip.
 
     ``oracle.mode: direction`` (any action set): ``roles.captured`` when captured as above;
     otherwise the direction to the true hole, each axis within ``align_mm`` set to zero, and the
@@ -87,7 +88,7 @@ class OraclePolicy:
         o = task.oracle
         self.align = o.align_mm * 1e-3
         self.capture = o.capture_radius_mm * 1e-3
-        self.inserted = o.inserted_depth_mm * 1e-3
+        self.inserted = None if o.inserted_depth_mm is None else o.inserted_depth_mm * 1e-3
         self.mode = o.mode
         roles = o.roles
         self.k4 = _index(task, roles.captured)
@@ -115,7 +116,9 @@ class OraclePolicy:
         ex, ey, ez = info["part_tip_rel_hole_m"]
         if self.k_align is not None and ez < -self.align_depth:
             return self.k_align
-        if ez < -self.inserted or (abs(ex) < self.capture and abs(ey) < self.capture):
+        if (self.inserted is not None and ez < -self.inserted) or (
+            abs(ex) < self.capture and abs(ey) < self.capture
+        ):
             return self.k4
         if self.mode == "direction":
             return self._toward(-ex, -ey)

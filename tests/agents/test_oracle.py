@@ -66,7 +66,10 @@ def test_direction_oracle_captures_and_inserts_with_k4(omni: OraclePolicy) -> No
     names = load_task(TASKS / "peg-omni.yaml").action_names
     assert names[_act(omni, (0.35, -0.35))] == "K4"  # within the 0.4 mm capture radius on both axes
     assert names[_act(omni, (-0.39, 0.1))] == "K4"
-    assert names[_act(omni, (2.0, 2.0), z_mm=-0.1)] == "K4"  # below the hole top: inserting
+    # peg-omni takes K4 on the lateral capture alone: a tilted tip below the top 2 mm off slides on
+    assert load_task(TASKS / "peg-omni.yaml").oracle.inserted_depth_mm is None
+    assert names[_act(omni, (2.0, 2.0), z_mm=-0.1)] == "K1+x+y"
+    assert names[_act(omni, (0.3, 0.2), z_mm=-2.0)] == "K4"
     assert names[_act(omni, (0.45, 0.0))] == "K2"  # just outside the capture radius
 
 
@@ -108,6 +111,9 @@ def test_direction_and_roles_agree_on_the_paper_quadrant_where_they_should(tmp_p
             else:  # near an axis, both off: the axis's own matrix, not the diagonal
                 assert names[r] == "K1" and names[d] in ("K2", "K3"), (hx, hy, names[d])
     assert agree > 1000  # the loop covered all the cases
+    # peg.yaml keeps the depth rule: K4 once 0.05 mm below the top, wherever the tip is
+    assert names[_act(roles, (3.0, -3.0), z_mm=-0.06)] == "K4"
+    assert names[_act(roles, (3.0, -3.0), z_mm=-0.04)] == "K1"
     for z in (1.0, -0.1):  # and K4 once inserting, wherever the hole
         assert names[_act(direction, (3.0, -0.5), z_mm=z)] == ("K4" if z < 0 else "K2")
 
