@@ -5,7 +5,8 @@ groups their episodes by the direction of the hole error e = true hole − belie
 sectors centred on +x, +x+y, +y, … (a sector spans ±22.5°) and the centre (|e| < ``--centre-mm``).
 Episodes with |e| > ``--within-mm`` are left out (a 1 mm grid over ±3 mm has 29 cells in the 3 mm
 disc). Prints a Markdown table: episodes, successes, the mean execution time of the successes
-(contact → inserted, the paper's measure; an episode that never touches has none) and the mean time
+(contact → inserted, the paper's measure; an episode that never touches has none), its search
+part (contact → the tip 0.5 mm into the hole) and the mean time
 from the episode's start to inserted (every success has one).
 
     python benchmarks/by_direction.py runs/omni/oracle-omni-0deg.h5 --within-mm 3
@@ -38,6 +39,12 @@ def sector(ex: float, ey: float, centre_mm: float) -> str:
     return SECTORS[round(math.degrees(math.atan2(ey, ex)) / 45.0) % 8]
 
 
+def _times(rows: list[dict], key: str) -> list[float]:
+    """The finite values of ``key`` (s)."""
+    out = [float(r[key]) for r in rows if r.get(key) is not None]
+    return [v for v in out if not math.isnan(v)]
+
+
 def _mean(values: list[float]) -> str:
     return f"{sum(values) / len(values):.2f} s" if values else "—"
 
@@ -51,23 +58,21 @@ def table(episodes: list[EpisodeRecord], within_mm: float, centre_mm: float) -> 
             groups[sector(ex, ey, centre_mm)].append(ep.summary)
     groups["all"] = [s for k in ("centre", *SECTORS) for s in groups[k]]
     rows = [
-        "| hole error direction | episodes | success | execution time (successes) | start → inserted |",
-        "|---|---|---|---|---|",
+        "| hole error direction | episodes | success | search (successes) | execution time (successes) "
+        "| start → inserted |",
+        "|---|---|---|---|---|---|",
     ]
     for name, rows_ in groups.items():
         if not rows_:
             continue
         ok = [s for s in rows_ if s.get("success")]
-        exe = [
-            float(s["execution_time_s"])
-            for s in ok
-            if s.get("execution_time_s") is not None and not math.isnan(float(s["execution_time_s"]))
-        ]
+        search = _times(ok, "search_time_s")
+        exe = _times(ok, "execution_time_s")
         end = [float(s["t_insert_end_s"]) for s in ok]
         rate = 100.0 * len(ok) / len(rows_)
         label = f"**{name}**" if name == "all" else name
         share = f"{len(ok)}/{len(rows_)} = {rate:.1f} %"
-        rows.append(f"| {label} | {len(rows_)} | {share} | {_mean(exe)} | {_mean(end)} |")
+        rows.append(f"| {label} | {len(rows_)} | {share} | {_mean(search)} | {_mean(exe)} | {_mean(end)} |")
     return rows
 
 
