@@ -47,8 +47,8 @@ oracle:
   # the thresholds are peg.yaml's. The roles oracle (mode: roles) assumes the hole lies toward +x/-y.
   mode: direction
   # assumption: K4 on the lateral capture alone (peg.yaml: also once the tip is 0.05 mm below the hole top,
-  # wherever it is). At zero offset a 2° tilt leans toward +x, so a hole toward -x meets the tilted face's
-  # low edge first: that edge drops over the rim, the tip's centre dips 0.06-0.1 mm below the top 1.3 mm
+  # wherever it is). At zero offset the episode tilts the peg as if the hole were toward +x (its face's low
+  # edge on the -x side), so a hole toward -x meets that low edge first: that edge drops over the rim, the tip's centre dips 0.06-0.1 mm below the top 1.3 mm
   # off the axis, the depth rule switched to K4 there and the peg stayed on the rim (2° grid: e = (-2, 0),
   # (-3, 0), (-2, 2) mm timed out); sliding on to the capture radius inserted them
   inserted_depth_mm: null
