@@ -218,7 +218,8 @@ def histogram_figure(
                 label=f"{prefix}median {np.median(total):.2f} s",
             )
         if not overlay:
-            ax.set_title(f"{label} ({len(total)}/{n_eps} successful)", fontsize=8)
+            sep = "\n" if n_panels > 2 else " "  # three panels and more: the count on its own line
+            ax.set_title(f"{label}{sep}({len(total)}/{n_eps} successful)", fontsize=8)
             if not total:
                 ax.text(0.5, 0.5, "no successful episodes", transform=ax.transAxes, ha="center", fontsize=8)
     for ax in axes[0]:
