@@ -83,6 +83,10 @@ def test_histogram_panels_phases_mean_and_median(tmp_path: Path) -> None:
     assert ax_a.get_title() == "a (6/9 successful)"
     _fonts_at_least(fig, plots.MIN_FONT_PT)
     plt.close(fig)
+    fig = plots.histogram_figure([*datasets, ("c", datasets[1][1], 6)])  # three panels: the count below
+    titles = [ax.get_title() for ax in fig.axes]
+    assert titles == ["a\n(6/9 successful)", "b\n(4/6 successful)", "c\n(4/6 successful)"]
+    plt.close(fig)
     fig = plots.histogram_figure(datasets, overlay=True)
     assert len(fig.axes) == 1
     labels = fig.axes[0].get_legend_handles_labels()[1]
