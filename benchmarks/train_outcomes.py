@@ -16,7 +16,6 @@ import argparse
 import json
 from pathlib import Path
 
-import h5py
 import numpy as np
 
 from stiffrl.io.trainlog import read_trainlog
@@ -30,8 +29,7 @@ def main() -> int:
     for run in args.runs:
         log = read_trainlog(run / "train.h5")
         e, v = log.episodes(), log.evals()
-        with h5py.File(run / "train.h5", "r") as f:
-            names = json.loads(f.attrs.get("actions", "[]"))
+        names = json.loads(log.attrs.get("actions", "[]"))
         names = names or [f"a{i}" for i in range(e["action_counts"].shape[1])]
         print(f"\n### {run.name}\n")
         print(

@@ -879,7 +879,7 @@ NORMALISATION = (
 """How the observation is scaled (the ``normalisation`` of the log and policy files)."""
 
 
-def _peak_columns(info: dict[str, Any]) -> dict[str, Any]:
+def _episode_columns(info: dict[str, Any]) -> dict[str, Any]:
     """The log's extra columns: the peaks, and where the episode ended (what a failing run does).
 
     ``reached``: 0 no contact, 1 contact, 2 search done, 3 inserted (gear: on the tooth face), 4
@@ -943,7 +943,7 @@ def train_task(
         resume=resume,
         progress=progress,
         record_steps=record_steps,
-        episode_info=_peak_columns,
+        episode_info=_episode_columns,
         meta=meta,
         device=device,
         evaluator=evaluator,

@@ -123,6 +123,20 @@ def test_an_interrupted_round_resumes_exactly(tmp_path: Path) -> None:
     _assert_same_run(tmp_path / "straight", tmp_path / "cut")
 
 
+def _train_on_1_and_2_workers(task: Path, episodes: int, tmp_path: Path) -> list[Path]:
+    """`stiffrl train TASK --seed 3` with --workers 1 and with 2; the two run folders."""
+    runner = CliRunner()
+    runs = []
+    for workers in (1, 2):
+        out = tmp_path / f"w{workers}"
+        args = ["train", str(task), "--episodes", str(episodes), "--seed", "3", "--out", str(out)]
+        res = runner.invoke(app, [*args, "--workers", str(workers)])
+        assert res.exit_code == 0, res.output
+        (run,) = out.iterdir()
+        runs.append(run)
+    return runs
+
+
 @pytest.mark.slow
 def test_train_with_actors_gives_the_same_run_folder_on_1_and_2_processes(tmp_path: Path) -> None:
     """`stiffrl train` on the simulator with dqn.actors: 2: the episodes of each round run in two
@@ -131,28 +145,7 @@ def test_train_with_actors_gives_the_same_run_folder_on_1_and_2_processes(tmp_pa
     task.write_text(
         f"extends: {ROOT / 'tasks' / 'peg-smoke.yaml'}\nname: peg-smoke-actors\ndqn:\n  actors: 2\n"
     )
-    runner = CliRunner()
-    runs = []
-    for workers in (1, 2):
-        out = tmp_path / f"w{workers}"
-        res = runner.invoke(
-            app,
-            [
-                "train",
-                str(task),
-                "--episodes",
-                "4",
-                "--seed",
-                "3",
-                "--out",
-                str(out),
-                "--workers",
-                str(workers),
-            ],
-        )
-        assert res.exit_code == 0, res.output
-        (run,) = out.iterdir()
-        runs.append(run)
+    runs = _train_on_1_and_2_workers(task, 4, tmp_path)
     _assert_same_run(*runs)
     assert len(read_trainlog(runs[0] / "train.h5").episodes()["episode"]) == 4
 
@@ -298,26 +291,7 @@ def test_train_with_the_pipeline_gives_the_same_run_folder_on_1_and_2_processes(
         f"extends: {ROOT / 'tasks' / 'peg-smoke.yaml'}\nname: peg-smoke-pipe\n"
         "dqn:\n  actors: 2\n  pipeline: true\n  eval_every_episodes: 3\n"
     )
-    runner = CliRunner()
-    runs = []
-    for workers in (1, 2):
-        out = tmp_path / f"w{workers}"
-        args = [
-            "train",
-            str(task),
-            "--episodes",
-            "5",
-            "--seed",
-            "3",
-            "--out",
-            str(out),
-            "--workers",
-            str(workers),
-        ]
-        res = runner.invoke(app, args)
-        assert res.exit_code == 0, res.output
-        (run,) = out.iterdir()
-        runs.append(run)
+    runs = _train_on_1_and_2_workers(task, 5, tmp_path)
     _assert_same_run(*runs)
     _assert_same_actor_weights(*runs)
     assert read_trainlog(runs[0] / "train.h5").evals()["episode"].tolist() == [3, 5]
