@@ -538,12 +538,19 @@ class StiffnessSet(_Model):
 
 
 class TrajectoryConfig(_Model):
-    """The reference: straight down from the start at constant speed."""
+    """The reference: straight down from the start at constant speed.
+
+    ``force_guard_N`` (not the paper's; default None, off): the reference holds its place — its
+    clock stops — in every 1 ms tick that follows a 10 ms-mean force reading |F| at or above this, so
+    the preload a long search stores in the admittance deviation (K·x_adm, released when the part
+    drops into the hole or onto the tooth face) stays near the bound.
+    """
 
     start_height_mm: PositiveFloat = 1.5
     descent_speed_mm_s: PositiveFloat = 5.0
     travel_below_surface_mm: PositiveFloat = 12.0
     settle_s: NonNegFloat = 0.3
+    force_guard_N: PositiveFloat | None = None
 
 
 class OffsetDistribution(_Model):
@@ -658,8 +665,10 @@ class StateConfig(_Model):
 class RewardConfig(_Model):
     """r = 1 − t/K on success, ``failure`` on failure, ``step_cost`` (≤ 0) otherwise.
 
-    ``force_cost_per_N`` (not the paper's; default 0, off): the episode's last reward also loses
-    that much per newton by which its peak 10 ms-mean contact force exceeded ``force_soft_limit_N``.
+    ``force_cost_per_N`` (not the paper's; default 0, off): the episode also loses that much per
+    newton by which its peak 10 ms-mean contact force exceeded ``force_soft_limit_N``; with
+    ``force_cost_at: end`` in its last reward, with ``peak`` in the steps that raise the peak (each
+    pays for the newtons it adds: the same total, where the force is caused).
     """
 
     horizon_K: int = Field(500, ge=1)
@@ -667,6 +676,7 @@ class RewardConfig(_Model):
     step_cost: FiniteFloat = Field(0.0, le=0.0)
     force_cost_per_N: FiniteFloat = Field(0.0, ge=0.0)
     force_soft_limit_N: PositiveFloat = 10.0
+    force_cost_at: Literal["end", "peak"] = "end"
 
 
 class TerminationConfig(_Model):

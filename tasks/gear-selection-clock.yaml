@@ -9,3 +9,6 @@ stiffness:
   time_varying_clock: selection     # assumption: t of K5's 200·sin(ωt) = the time since K5 was selected
 dqn:
   eval_every_episodes: 50           # assumption: a gear episode costs ≈2× a peg episode; fewer, smaller greedy evaluations
+  eval_episodes: 10
+reward:
+  force_cost_per_N: 0.0             # the paper's reward (tasks/gear.yaml has a force cost since issue 18)

@@ -57,9 +57,14 @@ termination:
   max_steps: 250                    # assumption: 5 s; alignment adds ≈1 s to the peg task's search and insertion
   success_depth_mm: 12.8            # assumption: seated = the gear's bottom face within 0.2 mm of the seat (13 mm below the shaft top); success also needs the teeth meshed (yaw within 1° of a meshing yaw)
 
+reward:                             # not the paper's reward: its 1 − t/K does not see the force
+  force_cost_per_N: 0.1             # assumption: the steps that raise the episode's peak 10 ms-mean force above the soft limit pay 0.1 per N they add (a 14 N landing: 0.6, about a success's reward). The learned policies without it landed in K4 (z 800 N/m) with the search's preload and peaked above 10 N in 28, 56, 2, 52 of 100 held-out episodes (seeds 2, 3, 4, 8); the same 0.1 paid in the last reward (benchmarks/gear/force-cost0.1.yaml) left 34 of 100 (README "Gear insertion")
+  force_soft_limit_N: 8.0           # assumption: 2 N under the oracle's 10 N criterion (the oracle's max 9.3 N), so a policy that keeps clear of the cost keeps clear of the criterion
+  force_cost_at: peak               # assumption: paid in the step that raises the peak, where the landing is decided, not 100 steps later in the last reward (γ = 0.99)
+
 dqn:
-  eval_every_episodes: 25           # assumption: as the peg task's; a gear episode costs ≈2× a peg episode, so smaller greedy evaluations
-  eval_episodes: 10
+  eval_every_episodes: 25           # assumption: as the peg task's; a gear episode costs ≈2× a peg episode
+  eval_episodes: 20                 # assumption: as the peg task's. With 10, seed 2's best.pt (10/10 at episode 100) seated 78 of 100 held-out episodes: ten episodes do not see a 22 % failure rate
 
 oracle:
   capture_radius_mm: 0.3            # assumption: K4 within 0.3 mm of the shaft axis on both axes (peg.yaml: 0.4). At 0.4 the square's corner is 0.57 mm off, beyond the 0.5 mm chamfer: the bore rim rested on the shaft's top face at (-0.39, +0.39) mm in K4, which does not slide, until the timeout (measured: the first episode of `evaluate --seed 204`; README "Gear insertion")

@@ -236,6 +236,8 @@ class Episode:
         self._tv_from_selection = task.stiffness.time_varying_clock == "selection"
         self._pen_every_tick = task.diagnostics.penetration_check == "every_tick"
         self._contact_on_mean = task.termination.contact_signal == "mean"
+        #: trajectory.force_guard_N: the reference's clock stops after a 10 ms-mean |F| at or above it
+        self._force_guard = task.trajectory.force_guard_N
         self._k_t0 = 0.0
         self.trace: Trace | None = None
         self.summary = EpisodeSummary()
@@ -255,6 +257,7 @@ class Episode:
         self.done = False
         self.t = 0.0
         self.tick = 0
+        self.traj_tick = 0  # the reference's clock (ticks): the episode's unless the force guard holds it
         self.steps = 0
         self.k_index = -1
         self.trace = Trace(self.max_ticks) if self.record else None
@@ -424,7 +427,7 @@ class Episode:
         cell, term = self.cell, self.task.termination
         t = self.t
         # --- reference and admittance (ZOH: update every adm_ticks, hold between)
-        xt0, xt1, xt2 = self.traj.position_floats(t)
+        xt0, xt1, xt2 = self.traj.position_floats(self.traj_tick * self.dt)
         if self.tick % self.adm_ticks == 0:
             self.f_held[:] = self.wrench
             self.adm.update(self.f_held, t - self._k_t0)
@@ -476,6 +479,8 @@ class Episode:
         f_mean = inv_n * math.sqrt(a0 * a0 + a1 * a1 + a2 * a2)
         m_mean = inv_n * math.sqrt(a3 * a3 + a4 * a4 + a5 * a5)
         f_raw = math.sqrt(w0 * w0 + w1 * w1 + w2 * w2)
+        if self._force_guard is None or f_mean < self._force_guard:
+            self.traj_tick += 1
         s = self.summary
         if f_mean > s.peak_force_N:
             s.peak_force_N = f_mean

@@ -128,9 +128,10 @@ class InsertionEnv(gym.Env[np.ndarray, np.int64]):
         a = action if isinstance(action, ReferenceCommand) else int(action)
         if not self.action_space.contains(a.action if isinstance(a, ReferenceCommand) else a):
             raise ValueError(f"action {action!r} is not in {self.action_space}")
+        prev_peak = self.episode.summary.peak_force_N
         summary = self.episode.run(a)
         done = self.episode.done
-        reward = step_reward(self.task.reward, summary, done)
+        reward = step_reward(self.task.reward, summary, done, prev_peak)
         return self._observation(), reward, done, False, self._info()
 
     def render(self) -> np.ndarray | None:

@@ -156,6 +156,7 @@ def manifest_for(task: Task, task_sha256: str) -> dict[str, Any]:
             "start_height_m": task.trajectory.start_height_mm * 1e-3,
             "descent_speed_m_s": task.trajectory.descent_speed_mm_s * 1e-3,
             "travel_below_surface_m": task.trajectory.travel_below_surface_mm * 1e-3,
+            "force_guard_N": task.trajectory.force_guard_N,
         },
         "watchdog": {
             "safe_action": safe if safe in names else None,

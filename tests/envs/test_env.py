@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import math
 import warnings
 from pathlib import Path
 
@@ -107,6 +108,54 @@ def test_reward_function() -> None:
         RewardConfig(force_cost_per_N=-0.1)
 
 
+def test_force_cost_at_peak_pays_each_step_for_the_newtons_it_adds() -> None:
+    end = RewardConfig(force_cost_per_N=0.1, force_soft_limit_N=10.0, step_cost=-0.005)
+    peak = RewardConfig(force_cost_per_N=0.1, force_soft_limit_N=10.0, step_cost=-0.005, force_cost_at="peak")
+    # the episode's peak after each of 5 steps: below the limit, over it (11), flat, higher (13.5), done
+    peaks = [4.0, 11.0, 11.0, 13.5, 13.5]
+    prev, paid_peak, paid_end = 0.0, [], []
+    for i, p in enumerate(peaks):
+        done = i == len(peaks) - 1
+        s = EpisodeSummary(success=done, steps=i + 1, peak_force_N=p)
+        paid_peak.append(step_reward(peak, s, done, prev))
+        paid_end.append(step_reward(end, s, done, prev))
+        prev = p
+    assert paid_peak[0] == pytest.approx(-0.005)  # under the limit: the step cost only
+    assert paid_peak[1] == pytest.approx(-0.005 - 0.1)  # 1 N over the limit, paid on this step
+    assert paid_peak[2] == pytest.approx(-0.005)  # the peak did not rise
+    assert paid_peak[3] == pytest.approx(-0.005 - 0.25)  # 2.5 N more
+    assert paid_peak[4] == pytest.approx(1.0 - 5 / 500)  # success, nothing new to pay
+    assert paid_end[:4] == pytest.approx([-0.005] * 4)
+    assert paid_end[4] == pytest.approx(1.0 - 5 / 500 - 0.35)
+    assert sum(paid_peak) == pytest.approx(sum(paid_end))  # the same total, paid where it is caused
+
+
+def test_env_pays_the_force_cost_at_the_peak() -> None:
+    """Through InsertionEnv.step: the rewards' force part sums to the cost of the final peak."""
+    base = load_task("peg")
+    # the contact's first newtons already pay
+    cost = {"force_cost_per_N": 0.1, "force_soft_limit_N": 1.0, "force_cost_at": "peak"}
+    reward = base.reward.model_copy(update=cost)
+    task = base.model_copy(update={"reward": reward})
+    env = InsertionEnv(task)
+    env.reset(seed=3)
+    rewards, done, steps = [], False, 0
+    while not done and steps < 40:
+        _, r, done, _, _ = env.step(task.action_names.index("K4"))
+        rewards.append(r)
+        steps += 1
+    env.close()
+    peak = env.episode.summary.peak_force_N
+    assert peak > 1.0  # the part reached the surface and pressed
+    step_costs = task.reward.step_cost * (len(rewards) - (1 if done else 0))
+    final = 0.0
+    if done:
+        s = env.episode.summary
+        final = 1.0 - s.steps / task.reward.horizon_K if s.success else task.reward.failure
+    assert sum(rewards) == pytest.approx(step_costs + final - 0.1 * (peak - 1.0))
+    assert sum(1 for r in rewards if r < task.reward.step_cost - 1e-12) >= 2  # paid over several steps
+
+
 def test_bad_reset_option_and_action_are_refused(env: InsertionEnv) -> None:
     with pytest.raises(ValueError, match="unknown reset option"):
         env.reset(seed=0, options={"offsett_mm": (0, 0)})
@@ -136,5 +185,41 @@ def test_ft_sensor_equals_the_true_contact_wrench_in_steady_contact() -> None:
                 # sliding: friction opposes the motion, and both readings agree on its sign
                 lateral = np.linalg.norm(true[:2])
                 assert lateral > 0.05
+    finally:
+        env.close()
+
+
+@pytest.mark.parametrize("guard_N", [None, 3.0])
+def test_force_guard_holds_the_reference_at_the_bound(guard_N: float | None) -> None:
+    """Pressing with K4 (z 800 N/m) on the block's top face: without the guard the static force
+    follows the reference down (K_z·depth); with ``trajectory.force_guard_N`` the reference's clock
+    stops at the bound, so the force settles there while the episode's clock runs on."""
+    base = load_task(TASKS / "peg-paper-kr50.yaml")
+    trajectory = base.trajectory.model_copy(update={"force_guard_N": guard_N})
+    task = base.model_copy(update={"trajectory": trajectory})
+    env = InsertionEnv(task, record=True)
+    try:
+        env.reset(seed=0, options={"offset_mm": (-3.0, 3.0), "hole_error_mm": (0.0, 0.0)})
+        for _ in range(100):  # 2 s: the reference 8.5 mm below the surface without the guard
+            env.step(task.action_names.index("K4"))
+        ep = env.episode
+        tr = ep.trace.arrays()
+        late = tr["t"] >= 1.8
+        fz = float(np.mean(np.abs(tr["contact_wrench"][late, 2])))
+        depth_ref = float(-np.mean(tr["x_traj"][late, 2]))  # the reference below the surface (m)
+        if guard_N is None:
+            assert ep.traj_tick == ep.tick
+            # closed form: F = K_z·(depth − F/k_grasp) + D_z·v, the reference moving at v = 5 mm/s
+            k_z, k_grasp, v = 800.0, task.grasp.translational_stiffness_N_per_m, 5e-3
+            d_z = 2.0 * task.admittance.damping_ratio * math.sqrt(task.admittance.mass[2] * k_z)
+            assert fz == pytest.approx((k_z * depth_ref + d_z * v) / (1.0 + k_z / k_grasp), rel=0.02)
+            assert fz > 5.0
+        else:
+            assert fz == pytest.approx(guard_N, abs=0.15)  # held at the bound (one tick's lag)
+            assert ep.traj_tick < ep.tick - 500  # the reference waited for more than 0.5 s
+            # at rest: F = K_z·(depth − F/k_grasp)
+            k_grasp = task.grasp.translational_stiffness_N_per_m
+            assert 800.0 * depth_ref / (1.0 + 800.0 / k_grasp) == pytest.approx(guard_N, rel=0.03)
+            assert not ep.summary.peak_force_N > guard_N + 0.5
     finally:
         env.close()
