@@ -58,7 +58,7 @@ termination:
   success_depth_mm: 12.8            # assumption: seated = the gear's bottom face within 0.2 mm of the seat (13 mm below the shaft top); success also needs the teeth meshed (yaw within 1° of a meshing yaw)
 
 reward:                             # not the paper's reward: its 1 − t/K does not see the force
-  force_cost_per_N: 0.1             # assumption: the steps that raise the episode's peak 10 ms-mean force above the soft limit pay 0.1 per N they add (a 14 N landing: 0.6, about a success's reward). The learned policies without it landed in K4 (z 800 N/m) with the search's preload and peaked above 10 N in 28, 56, 2, 52 of 100 held-out episodes (seeds 2, 3, 4, 8); the same 0.1 paid in the last reward (benchmarks/gear/force-cost0.1.yaml) left 34 of 100 (README "Gear insertion")
+  force_cost_per_N: 0.1             # assumption: the steps that raise the episode's peak 10 ms-mean force above the soft limit pay 0.1 per N they add (a 14 N landing: 0.6, about a success's reward). The learned policies without it landed in K4 (z 800 N/m) with the search's preload and peaked above 10 N in 28, 56, 2, 52 of 100 held-out episodes (seeds 2, 3, 4, 8); the same 0.1 paid in the last reward (benchmarks/gear/force-cost0.1.yaml) left 34 of 100. With this, seeds 2, 3, 8 peaked above 10 N in 2, 1, 2 of 100 and seated 99, 100, 100 % (docs/results.md "Gentle landings")
   force_soft_limit_N: 8.0           # assumption: 2 N under the oracle's 10 N criterion (the oracle's max 9.3 N), so a policy that keeps clear of the cost keeps clear of the criterion
   force_cost_at: peak               # assumption: paid in the step that raises the peak, where the landing is decided, not 100 steps later in the last reward (γ = 0.99)
 
