@@ -962,6 +962,11 @@ class Task(_Model):
                 )
             if self.position.stiffness not in self.stiffness.matrices:
                 raise ValueError(f"position.stiffness: no matrix named {self.position.stiffness!r}")
+            if self.trajectory.force_guard_N is not None:
+                raise ValueError(
+                    "trajectory.force_guard_N: not with method 'position' (the conventional baseline "
+                    "plans its heights on the unguarded schedule)"
+                )
         if self.spiral.stiffness not in self.stiffness.matrices:
             raise ValueError(f"spiral.stiffness: no matrix named {self.spiral.stiffness!r}")
         if self.physics.substep_zones is not None and self.geometry.kind != "peg_in_hole":

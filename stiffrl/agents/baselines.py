@@ -191,6 +191,11 @@ class SpiralPolicy:
 
     def __init__(self, task: Task) -> None:
         cfg = task.spiral
+        if task.trajectory.force_guard_N is not None:
+            raise ValueError(
+                f"task {task.name!r}: the spiral search tracks the reference on the unguarded schedule; "
+                "trajectory.force_guard_N must be unset"
+            )
         self.task = task
         self.period = task.agent.period_ms * 1e-3
         self.descent = task.trajectory.descent_speed_mm_s * 1e-3

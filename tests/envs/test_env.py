@@ -223,3 +223,19 @@ def test_force_guard_holds_the_reference_at_the_bound(guard_N: float | None) -> 
             assert not ep.summary.peak_force_N > guard_N + 0.5
     finally:
         env.close()
+
+
+def test_force_guard_is_refused_where_a_policy_plans_on_the_unguarded_schedule(tmp_path: Path) -> None:
+    from stiffrl.agents.baselines import SpiralPolicy
+    from stiffrl.config import TaskError
+
+    base = load_task(TASKS / "peg.yaml")
+    guarded = base.model_copy(
+        update={"trajectory": base.trajectory.model_copy(update={"force_guard_N": 5.0})}
+    )
+    with pytest.raises(ValueError, match="force_guard_N"):
+        SpiralPolicy(guarded)
+    path = tmp_path / "guarded-conventional.yaml"
+    path.write_text(f"extends: {TASKS / 'peg-conventional.yaml'}\ntrajectory:\n  force_guard_N: 5.0\n")
+    with pytest.raises(TaskError, match=r"trajectory\.force_guard_N"):
+        load_task(path)
