@@ -244,6 +244,16 @@ class SubstepZonesConfig(_Model):
     mouth: MouthZone | None = None
     chamfer_end: ChamferEndZone | None = None
     touchdown: TouchdownZone | None = None
+    lookahead_ticks: int = Field(
+        0,
+        ge=0,
+        le=20,
+        description=(
+            "0: the zones are decided from the part's pose after the step; n > 0: also from that pose "
+            "carried n steps ahead at the part's velocity (a part moving fast enters a zone within one "
+            "step, before a decision from its last pose can see it)"
+        ),
+    )
 
 
 class PhysicsConfig(_Model):

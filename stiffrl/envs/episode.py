@@ -231,6 +231,8 @@ class Episode:
         self._surface_radius = self.cell.surface_radius_m(SURFACE_MARGIN_M)
         #: pose-scheduled sub-steps (``physics.substep_zones``), ``None`` without zones
         self._substeps = self.cell.substep_schedule()
+        zones = task.physics.substep_zones
+        self._lookahead_s = 0.0 if zones is None else zones.lookahead_ticks * self.dt
         #: gear tasks: the depth that ends the insertion (the tooth face); the alignment follows
         self.insert_depth_m: float | None = self.cell.insert_depth_m
         self._tv_from_selection = task.stiffness.time_varying_clock == "selection"
@@ -499,7 +501,13 @@ class Episode:
             tx, ty, tz, axis_z = cell.part_tip_axis_z()
             part_tip = (tx, ty, tz)
             rx, ry, rz = tx - hx, ty - hy, tz - hz
-            cell.set_substeps(schedule.substeps(rx, ry, rz, axis_z))
+            n_sub = schedule.substeps(rx, ry, rz, axis_z)
+            if self._lookahead_s:
+                # also where the part will be if it keeps its velocity: entering a zone within a step
+                vx, vy, vz = cell.part_velocity_xyz()
+                h = self._lookahead_s
+                n_sub = max(n_sub, schedule.substeps(rx + vx * h, ry + vy * h, rz + vz * h, axis_z))
+            cell.set_substeps(n_sub)
         lateral_true = math.hypot(rx, ry)
         cell.set_surface_contact(rz > -SURFACE_DEPTH_M and lateral_true > self._surface_radius)
         contact = self._zero6

@@ -184,3 +184,40 @@ def test_the_touchdown_zone_holds_while_the_lowest_point_is_just_over_the_top_fa
     az = math.cos(math.radians(2.0))
     assert s.substeps(*far, 0.2e-3, az) == 3
     assert s.substeps(*far, 0.15e-3, az) == 1  # the edge already 8 µm into the face: landed
+
+
+def _first_substepped_tick(lookahead_ticks: int) -> tuple[int, float]:
+    """The tick at which an oracle episode on the touchdown zone first sub-steps, and the part's
+    vertical speed then (m/s)."""
+    from stiffrl.envs.insertion import InsertionEnv
+
+    base = load_task(TASKS / "peg.yaml")
+    zones = SubstepZonesConfig(
+        touchdown=TouchdownZone(substeps=3, height_mm=0.05), lookahead_ticks=lookahead_ticks
+    )
+    physics = base.physics.model_copy(update={"substep_zones": zones})
+    env = InsertionEnv(base.model_copy(update={"physics": physics}), diagnostics=False)
+    try:
+        env.reset(seed=0, options={"offset_mm": (-3.0, 3.0), "hole_error_mm": (0.0, 0.0), "tilt_deg": 0.0})
+        ep = env.episode
+        k4 = base.action_names.index("K4")
+        for _ in range(5):  # 100 ms in whole agent steps: the part still 0.5 mm over the face
+            ep.run(k4)
+        assert not ep.summary.substep_ticks
+        while not ep.done and ep.tick < 1000:
+            ep.run(k4, ticks=1)  # then tick by tick (each call is one agent step of the 150)
+            if ep.summary.substep_ticks:
+                return ep.tick, ep.cell.part_velocity_xyz()[2]
+    finally:
+        env.close()
+    raise AssertionError("the part never reached the touchdown zone")
+
+
+def test_lookahead_enters_a_zone_as_many_ticks_earlier_as_it_looks_ahead() -> None:
+    """Until the first sub-stepped tick the two runs are the same (the lookahead changes only that
+    decision), so the part descending at constant speed v reaches the zone's 0.05 mm band carried
+    n ticks ahead exactly n ticks earlier (± 1 for the sampling)."""
+    tick0, v0 = _first_substepped_tick(0)
+    tick8, v8 = _first_substepped_tick(8)
+    assert v0 < -1e-3 and v8 < -1e-3  # descending at the reference's speed (≈ 10 mm/s)
+    assert abs((tick0 - tick8) - 8) <= 1

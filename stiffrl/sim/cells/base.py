@@ -237,6 +237,12 @@ class AssemblyCell(ABC):
         ax, ay, az = 2.0 * (x * z + w * y), 2.0 * (y * z - w * x), 1.0 - 2.0 * (x * x + y * y)
         return px * inv - c * ax, py * inv - c * ay, pz * inv - c * az, az
 
+    def part_velocity_xyz(self) -> tuple[float, float, float]:
+        """The part's linear velocity (its centre of mass, world frame) [m/s]."""
+        (vx, vy, vz), _ = p.getBaseVelocity(self.part, physicsClientId=self.client)
+        inv = 1.0 / self.units.length
+        return vx * inv, vy * inv, vz * inv
+
     def strip_to_arm(self) -> None:
         """Remove the part and the fixture, leaving the arm (``stiffrl bench``'s bare step); the
         next :meth:`reset` rebuilds them."""
