@@ -24,7 +24,7 @@ import numpy as np
 
 from stiffrl.config import load_task
 from stiffrl.envs.insertion import make_env
-from stiffrl.experiments.rollout import EpisodeJob, episode_seed, make_policy
+from stiffrl.experiments.rollout import EpisodeJob, episode_seed, make_policy, run_episode
 
 
 class SoftLanding:
@@ -57,23 +57,23 @@ def _one(args: tuple[str, str, bool, float, int, int]) -> dict[str, Any]:
     policy: Any = make_policy(task, policy_path)
     if soft:
         policy = SoftLanding(task, policy, depth_mm * 1e-3)
-    job = EpisodeJob(index, episode_seed(seed, index), {})
-    obs, info = env.reset(seed=job.seed, options=job.options)
-    policy.reset(np.random.default_rng([job.seed, 1]))
-    peak, peak_action, done = 0.0, -1, env.episode.done
-    while not done:
-        a = policy.act(obs, info)
-        obs, _, done, _, info = env.step(a)
-        p = env.episode.summary.peak_force_N
-        if p > peak:
-            peak, peak_action = p, a
-    s = env.episode.summary
+    peaks: list[float] = []  # the episode's peak after the reset and after every step
+    rec = run_episode(
+        env,
+        policy,
+        EpisodeJob(index, episode_seed(seed, index), {}),
+        record=False,
+        observer=lambda e: peaks.append(e.episode.summary.peak_force_N),
+    )
     env.close()
+    s = rec.summary
+    # the step that last raised the peak: the first at which it reached its final value
+    raised = int(np.argmax(peaks)) if peaks and max(peaks) > peaks[0] else 0
     return {
-        "success": s.success,
-        "time": s.execution_time_s,
-        "peak": s.peak_force_N,
-        "peak_action": task.action_names[peak_action] if peak_action >= 0 else "-",
+        "success": bool(s["success"]),
+        "time": s.get("execution_time_s"),
+        "peak": float(s.get("peak_force_N", float("nan"))),
+        "peak_action": task.action_names[rec.actions[raised - 1]] if raised else "-",
     }
 
 
