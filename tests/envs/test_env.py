@@ -15,6 +15,7 @@ from stiffrl.config import RewardConfig, load_task
 from stiffrl.envs.episode import EpisodeSummary
 from stiffrl.envs.insertion import InsertionEnv
 from stiffrl.envs.rewards import step_reward
+from stiffrl.experiments.study import with_overrides
 
 TASKS = Path(__file__).resolve().parents[2] / "tasks"
 
@@ -132,11 +133,9 @@ def test_force_cost_at_peak_pays_each_step_for_the_newtons_it_adds() -> None:
 
 def test_env_pays_the_force_cost_at_the_peak() -> None:
     """Through InsertionEnv.step: the rewards' force part sums to the cost of the final peak."""
-    base = load_task("peg")
     # the contact's first newtons already pay
-    cost = {"force_cost_per_N": 0.1, "force_soft_limit_N": 1.0, "force_cost_at": "peak"}
-    reward = base.reward.model_copy(update=cost)
-    task = base.model_copy(update={"reward": reward})
+    cost = {"reward.force_cost_per_N": 0.1, "reward.force_soft_limit_N": 1.0, "reward.force_cost_at": "peak"}
+    task = with_overrides(load_task("peg"), cost)
     env = InsertionEnv(task)
     env.reset(seed=3)
     rewards, done, steps = [], False, 0
@@ -194,9 +193,7 @@ def test_force_guard_holds_the_reference_at_the_bound(guard_N: float | None) -> 
     """Pressing with K4 (z 800 N/m) on the block's top face: without the guard the static force
     follows the reference down (K_z·depth); with ``trajectory.force_guard_N`` the reference's clock
     stops at the bound, so the force settles there while the episode's clock runs on."""
-    base = load_task(TASKS / "peg-paper-kr50.yaml")
-    trajectory = base.trajectory.model_copy(update={"force_guard_N": guard_N})
-    task = base.model_copy(update={"trajectory": trajectory})
+    task = with_overrides(load_task(TASKS / "peg-paper-kr50.yaml"), {"trajectory.force_guard_N": guard_N})
     env = InsertionEnv(task, record=True)
     try:
         env.reset(seed=0, options={"offset_mm": (-3.0, 3.0), "hole_error_mm": (0.0, 0.0)})
@@ -229,10 +226,7 @@ def test_force_guard_is_refused_where_a_policy_plans_on_the_unguarded_schedule(t
     from stiffrl.agents.baselines import SpiralPolicy
     from stiffrl.config import TaskError
 
-    base = load_task(TASKS / "peg.yaml")
-    guarded = base.model_copy(
-        update={"trajectory": base.trajectory.model_copy(update={"force_guard_N": 5.0})}
-    )
+    guarded = with_overrides(load_task(TASKS / "peg.yaml"), {"trajectory.force_guard_N": 5.0})
     with pytest.raises(ValueError, match="force_guard_N"):
         SpiralPolicy(guarded)
     path = tmp_path / "guarded-conventional.yaml"

@@ -187,7 +187,7 @@ def test_the_touchdown_zone_holds_while_the_lowest_point_is_just_over_the_top_fa
 
 
 def _first_substepped_tick(lookahead_ticks: int) -> tuple[int, float]:
-    """The tick at which an oracle episode on the touchdown zone first sub-steps, and the part's
+    """The tick at which an episode held in K4 first sub-steps in the touchdown zone, and the part's
     vertical speed then (m/s)."""
     from stiffrl.envs.insertion import InsertionEnv
 
