@@ -779,6 +779,16 @@ def sweep_offsets(
         tuple[float, float] | None,
         typer.Option("--hole-error-mm", help="With --vary start: one hole error x y (mm) for every cell."),
     ] = None,
+    cell_jitter_mm: Annotated[
+        float,
+        typer.Option(
+            "--cell-jitter-mm",
+            help="Each episode's start offset or hole error is its cell's centre plus a uniform draw "
+            "in ±this (mm) on each axis, from the episode's seed; 0 (default) runs every episode at "
+            "the centre. The simulator is deterministic, so with a deterministic policy this is what "
+            "makes a cell's episodes differ.",
+        ),
+    ] = 0.0,
     workers: WorkersOpt = None,
     out: Annotated[Path | None, typer.Option(help="Required: sweep file (HDF5), written atomically.")] = None,
     png: Annotated[Path | None, typer.Option(help="Heatmap PNG (default: --out with .png).")] = None,
@@ -816,14 +826,24 @@ def sweep_offsets(
         raise UsageError("--offset-mm: the grid sets the start offset with --vary start; drop one")
     t = load_task(task)
     _policy_arg(t, policy)
+    if not (math.isfinite(cell_jitter_mm) and cell_jitter_mm >= 0.0):
+        raise UsageError(f"--cell-jitter-mm {cell_jitter_mm:g}: must be finite and ≥ 0 (mm)")
     if vary == "hole":
         for value, option in ((xs, "--x-mm"), (ys, "--y-mm")):
-            _check_xy((min(value), max(value)), option, t)
+            j = cell_jitter_mm
+            _check_xy((min(value) - j, max(value) + j), option + (" with --cell-jitter-mm" if j else ""), t)
     options = _reset_options(offset_mm, tilt_deg, hole_error_mm, t)
-    plan = ev.SweepPlan(xs, ys, episodes_per_cell, seed, options, vary=vary)
+    plan = ev.SweepPlan(xs, ys, episodes_per_cell, seed, options, vary=vary, jitter_mm=cell_jitter_mm)
     with backend.make(workers) as engine:
         attrs = run_metadata(
-            t, task, policy, seed, engine, reset_options=json.dumps(options, sort_keys=True), vary=vary
+            t,
+            task,
+            policy,
+            seed,
+            engine,
+            reset_options=json.dumps(options, sort_keys=True),
+            vary=vary,
+            cell_jitter_mm=cell_jitter_mm,
         )
         done: list[Any] = []
         if resume and out.exists():
@@ -870,6 +890,7 @@ def sweep_offsets(
             "x_mm": list(xs),
             "y_mm": list(ys),
             "episodes_per_cell": episodes_per_cell,
+            "cell_jitter_mm": cell_jitter_mm,
             "success_rate": _grid_json(grids["success_rate"]),
             "episodes": grids["episodes"].tolist(),
             "mean_time_s": _grid_json(grids["mean_time_s"]),
@@ -882,6 +903,7 @@ def sweep_offsets(
     what = "hole error" if vary == "hole" else "start offset"
     table = Table(
         title=f"{t.name}: {policy}, success rate (%) per {what}, {episodes_per_cell} episodes per cell"
+        + (f", each ±{cell_jitter_mm:g} mm about its centre" if cell_jitter_mm else "")
     )
     table.add_column("e_y \\ e_x (mm)" if vary == "hole" else "Δy \\ Δx (mm)")
     for x in xs:

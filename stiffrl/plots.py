@@ -136,9 +136,11 @@ def sweep_heatmap_figure(sweep: Sweep) -> plt.Figure:
     n = sweep.episodes_per_cell
     tilt = json.loads(str(sweep.attrs.get("reset_options", "{}")) or "{}").get("tilt_deg")
     what = "hole error swept" if hole else "start offset swept"
+    jitter = float(sweep.attrs.get("cell_jitter_mm", 0.0))
     ax.set_title(
         f"{sweep.attrs.get('task_name', '')}: {policy_label(sweep.attrs.get('policy', ''))}\n"
-        f"{what}{'' if tilt is None else f', {tilt:g}°'}, {n} episode{'s' if n != 1 else ''} per cell",
+        f"{what}{'' if tilt is None else f', {tilt:g}°'}, {n} episode{'s' if n != 1 else ''} per cell"
+        f"{f' (±{jitter:g} mm)' if jitter else ''}",
         fontsize=8,
     )
     return fig

@@ -215,3 +215,60 @@ def test_a_start_sweep_is_still_the_default_and_says_so(tmp_path: Path) -> None:
     assert hole.jobs(hole.cells)[0].options == {"offset_mm": (-1.0, 1.0), "hole_error_mm": (0.0, 1.0)}
     with pytest.raises(ValueError, match="vary"):
         ev.SweepPlan((0.0,), (1.0,), 1, seed=0, vary="tilt")
+
+
+# ------------------------------------------------------------------------------- cell jitter
+def test_cell_jitter_draws_each_episode_about_its_cell_centre() -> None:
+    xs, ys = (-1.0, 0.0, 1.0), (0.0, 2.0)
+    plan = ev.SweepPlan(xs, ys, 10, seed=4, options={"tilt_deg": 2.0}, vary="hole", jitter_mm=0.4)
+    jobs = plan.jobs(plan.cells)
+    for job in jobs:
+        iy, ix = plan.cell_of(job.index)
+        e = np.asarray(job.options["hole_error_mm"])
+        assert np.all(np.abs(e - (xs[ix], ys[iy])) <= 0.4 + 1e-12)
+        assert job.options["tilt_deg"] == 2.0  # the shared options are kept
+    draws = np.array([j.options["hole_error_mm"] for j in jobs[:10]])  # one cell's ten episodes
+    assert len({tuple(d) for d in draws}) == 10  # they differ …
+    assert np.ptp(draws[:, 0]) > 0.3 and np.ptp(draws[:, 1]) > 0.3  # … and spread over the square
+    # resume-safe: a cell's draws depend only on the episode, not on which cells are run
+    assert plan.jobs([(1, 2)]) == [j for j in jobs if plan.cell_of(j.index) == (1, 2)]
+    assert (
+        ev.SweepPlan(xs, ys, 10, seed=4, vary="hole", jitter_mm=0.4)
+        .jobs([(0, 0)])[0]
+        .options["hole_error_mm"]
+        == jobs[0].options["hole_error_mm"]
+    )
+    # another seed, other draws; no jitter, the centre exactly
+    other = ev.SweepPlan(xs, ys, 10, seed=5, vary="hole", jitter_mm=0.4).jobs([(0, 0)])
+    assert other[0].options["hole_error_mm"] != jobs[0].options["hole_error_mm"]
+    plain = ev.SweepPlan(xs, ys, 2, seed=4, vary="hole")
+    assert [j.options["hole_error_mm"] for j in plain.jobs([(1, 2)])] == [(1.0, 2.0), (1.0, 2.0)]
+    for bad in (-0.1, math.nan, math.inf):
+        with pytest.raises(ValueError, match="jitter"):
+            ev.SweepPlan(xs, ys, 1, seed=0, jitter_mm=bad)
+
+
+def test_a_jittered_sweep_records_each_episodes_error_and_refuses_another_jitter(tmp_path: Path) -> None:
+    out = tmp_path / "j.h5"
+    args = ["sweep-offsets", SMOKE, "--policy", "oracle", "--vary", "hole", "--x-mm", "0", "--y-mm", "0",
+            "--episodes-per-cell", "2", "--seed", "2", "--workers", "1", "--out", str(out)]  # fmt: skip
+    res = runner.invoke(app, [*args, "--cell-jitter-mm", "0.3", "--json"])
+    assert res.exit_code == 0, res.output
+    assert json.loads(res.output[res.output.index("{") :])["cell_jitter_mm"] == 0.3
+    sweep = read_sweep(out)
+    assert float(sweep.attrs["cell_jitter_mm"]) == 0.3
+    errors = [ep.summary["hole_error_mm"] for ep in sweep.episodes]
+    plan = ev.SweepPlan((0.0,), (0.0,), 2, seed=2, vary="hole", jitter_mm=0.3)
+    assert errors == [
+        pytest.approx(list(j.options["hole_error_mm"]), abs=1e-12) for j in plan.jobs(plan.cells)
+    ]
+    assert errors[0] != errors[1]
+    assert (
+        "±0.3 mm"
+        in __import__("stiffrl.plots", fromlist=["x"]).sweep_heatmap_figure(sweep).axes[0].get_title()
+    )
+    _one_error_line(runner.invoke(app, [*args, "--cell-jitter-mm", "0.2", "--resume"]), "--resume", "±0.3")
+    _one_error_line(
+        runner.invoke(app, [*args, "--cell-jitter-mm", "9"]), "--cell-jitter-mm", "lateral_limit_mm"
+    )
+    _one_error_line(runner.invoke(app, [*args, "--cell-jitter-mm", "-1"]), "--cell-jitter-mm")

@@ -30,6 +30,9 @@ _MAX_RANGE_POINTS = 1000
 #: x-y stage), as the reset option it becomes.
 VARY: dict[str, str] = {"start": "offset_mm", "hole": "hole_error_mm"}
 
+#: The random stream of a sweep's per-episode jitter, apart from the episode's own draws.
+_JITTER_STREAM = 0x5EEB
+
 
 # ------------------------------------------------------------------------------------- ranges
 def parse_range(text: str, option: str) -> tuple[float, ...]:
@@ -75,6 +78,10 @@ class SweepPlan:
     :param seed: run seed; episode ``index`` is seeded from ``(seed, index)``.
     :param options: reset options shared by all cells (e.g. ``tilt_deg``); the varied one is the cell's.
     :param vary: ``start`` (the cell sets ``offset_mm``) or ``hole`` (``hole_error_mm``); see :data:`VARY`.
+    :param jitter_mm: each episode's varied value is the cell's centre plus a uniform draw in
+        ``±jitter_mm`` on each axis, from the episode's own seed (so it depends on neither the
+        workers nor a resume). 0 (the default) runs every episode at the centre. The simulator is
+        deterministic: with a deterministic policy the episodes of a cell differ only through this.
     """
 
     x_mm: tuple[float, ...]
@@ -83,10 +90,13 @@ class SweepPlan:
     seed: int
     options: Mapping[str, Any] = field(default_factory=dict)
     vary: str = "start"
+    jitter_mm: float = 0.0
 
     def __post_init__(self) -> None:
         if self.vary not in VARY:
             raise ValueError(f"vary {self.vary!r}: use one of {', '.join(VARY)}")
+        if not (math.isfinite(self.jitter_mm) and self.jitter_mm >= 0.0):
+            raise ValueError(f"jitter {self.jitter_mm!r} mm: must be finite and ≥ 0")
 
     @property
     def cells(self) -> list[tuple[int, int]]:
@@ -103,9 +113,21 @@ class SweepPlan:
         n = self.episodes_per_cell
         key = VARY[self.vary]
         for iy, ix in cells:
-            opts = {**self.options, key: (self.x_mm[ix], self.y_mm[iy])}
-            out += ro.make_jobs(self.seed, n, opts, start=(iy * len(self.x_mm) + ix) * n)
+            centre = (self.x_mm[ix], self.y_mm[iy])
+            for job in ro.make_jobs(
+                self.seed, n, {**self.options, key: centre}, start=(iy * len(self.x_mm) + ix) * n
+            ):
+                if self.jitter_mm > 0.0:
+                    job = ro.EpisodeJob(
+                        job.index, job.seed, {**job.options, key: self.jittered(centre, job.seed)}
+                    )
+                out.append(job)
         return out
+
+    def jittered(self, centre: tuple[float, float], episode_seed: int) -> tuple[float, float]:
+        """The varied value of the episode seeded ``episode_seed`` in the cell at ``centre`` (mm)."""
+        d = np.random.default_rng([episode_seed, _JITTER_STREAM]).uniform(-self.jitter_mm, self.jitter_mm, 2)
+        return (round(centre[0] + float(d[0]), 9), round(centre[1] + float(d[1]), 9))
 
     def complete_cells(self, records: Sequence[EpisodeRecord]) -> set[tuple[int, int]]:
         """Cells with all their episodes among ``records`` (tagged by :meth:`tag`)."""
@@ -144,6 +166,9 @@ def resume_mismatch(existing: Sweep, attrs: Mapping[str, Any], plan: SweepPlan) 
         return f"it varies the {old_vary} (--vary {old_vary}), not the {plan.vary}"
     if str(existing.attrs.get("reset_options")) != str(attrs.get("reset_options")):
         return "its reset options (--tilt-deg, --offset-mm, --hole-error-mm) differ"
+    old_jitter = float(existing.attrs.get("cell_jitter_mm", 0.0))  # files before the jitter had none
+    if old_jitter != plan.jitter_mm:
+        return f"it jitters each cell by ±{old_jitter:g} mm, not ±{plan.jitter_mm:g} (--cell-jitter-mm)"
     return None
 
 
