@@ -783,10 +783,10 @@ def sweep_offsets(
         float,
         typer.Option(
             "--cell-jitter-mm",
-            help="Each episode's start offset or hole error is its cell's centre plus a uniform draw "
-            "in ±this (mm) on each axis, from the episode's seed; 0 (default) runs every episode at "
-            "the centre. The simulator is deterministic, so with a deterministic policy this is what "
-            "makes a cell's episodes differ.",
+            help="Each episode's start offset or hole error is drawn uniformly within ±this (mm) of "
+            "its cell's centre on each axis, and within the grid's span, from the episode's seed; 0 "
+            "(default) runs every episode at the centre. The simulator is deterministic, so with a "
+            "deterministic policy this is what makes a cell's episodes differ.",
         ),
     ] = 0.0,
     workers: WorkersOpt = None,

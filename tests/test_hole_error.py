@@ -226,10 +226,16 @@ def test_cell_jitter_draws_each_episode_about_its_cell_centre() -> None:
         iy, ix = plan.cell_of(job.index)
         e = np.asarray(job.options["hole_error_mm"])
         assert np.all(np.abs(e - (xs[ix], ys[iy])) <= 0.4 + 1e-12)
+        assert -1.0 <= e[0] <= 1.0 and 0.0 <= e[1] <= 2.0  # never outside the grid's span
         assert job.options["tilt_deg"] == 2.0  # the shared options are kept
-    draws = np.array([j.options["hole_error_mm"] for j in jobs[:10]])  # one cell's ten episodes
-    assert len({tuple(d) for d in draws}) == 10  # they differ …
-    assert np.ptp(draws[:, 0]) > 0.3 and np.ptp(draws[:, 1]) > 0.3  # … and spread over the square
+    draws = np.array([j.options["hole_error_mm"] for j in jobs if plan.cell_of(j.index) == (0, 1)])
+    assert len({tuple(d) for d in draws}) == 10  # a cell's ten episodes differ …
+    assert (
+        np.ptp(draws[:, 0]) > 0.5 and draws[:, 0].min() < -0.1 < 0.1 < draws[:, 0].max()
+    )  # … on both sides in x
+    assert np.all(draws[:, 1] >= 0.0) and draws[:, 1].max() > 0.2  # on the grid's edge y = 0: inward only
+    corner = np.array([j.options["hole_error_mm"] for j in jobs if plan.cell_of(j.index) == (1, 2)])
+    assert np.all(corner[:, 0] <= 1.0) and np.all(corner[:, 1] <= 2.0) and corner[:, 0].min() < 0.8
     # resume-safe: a cell's draws depend only on the episode, not on which cells are run
     assert plan.jobs([(1, 2)]) == [j for j in jobs if plan.cell_of(j.index) == (1, 2)]
     assert (
@@ -250,19 +256,19 @@ def test_cell_jitter_draws_each_episode_about_its_cell_centre() -> None:
 
 def test_a_jittered_sweep_records_each_episodes_error_and_refuses_another_jitter(tmp_path: Path) -> None:
     out = tmp_path / "j.h5"
-    args = ["sweep-offsets", SMOKE, "--policy", "oracle", "--vary", "hole", "--x-mm", "0", "--y-mm", "0",
-            "--episodes-per-cell", "2", "--seed", "2", "--workers", "1", "--out", str(out)]  # fmt: skip
+    args = ["sweep-offsets", SMOKE, "--policy", "oracle", "--vary", "hole", "--x-mm", "-0.3:0.3:0.6",
+            "--y-mm", "0", "--episodes-per-cell", "2", "--seed", "2", "--workers", "1", "--out", str(out)]  # fmt: skip
     res = runner.invoke(app, [*args, "--cell-jitter-mm", "0.3", "--json"])
     assert res.exit_code == 0, res.output
     assert json.loads(res.output[res.output.index("{") :])["cell_jitter_mm"] == 0.3
     sweep = read_sweep(out)
     assert float(sweep.attrs["cell_jitter_mm"]) == 0.3
     errors = [ep.summary["hole_error_mm"] for ep in sweep.episodes]
-    plan = ev.SweepPlan((0.0,), (0.0,), 2, seed=2, vary="hole", jitter_mm=0.3)
+    plan = ev.SweepPlan((-0.3, 0.3), (0.0,), 2, seed=2, vary="hole", jitter_mm=0.3)
     assert errors == [
         pytest.approx(list(j.options["hole_error_mm"]), abs=1e-12) for j in plan.jobs(plan.cells)
     ]
-    assert errors[0] != errors[1]
+    assert errors[0] != errors[1] and all(e[1] == 0.0 for e in errors)  # y's span is one value
     assert (
         "±0.3 mm"
         in __import__("stiffrl.plots", fromlist=["x"]).sweep_heatmap_figure(sweep).axes[0].get_title()

@@ -78,10 +78,12 @@ class SweepPlan:
     :param seed: run seed; episode ``index`` is seeded from ``(seed, index)``.
     :param options: reset options shared by all cells (e.g. ``tilt_deg``); the varied one is the cell's.
     :param vary: ``start`` (the cell sets ``offset_mm``) or ``hole`` (``hole_error_mm``); see :data:`VARY`.
-    :param jitter_mm: each episode's varied value is the cell's centre plus a uniform draw in
-        ``±jitter_mm`` on each axis, from the episode's own seed (so it depends on neither the
-        workers nor a resume). 0 (the default) runs every episode at the centre. The simulator is
-        deterministic: with a deterministic policy the episodes of a cell differ only through this.
+    :param jitter_mm: each episode's varied value is drawn uniformly, per axis, within
+        ``±jitter_mm`` of its cell's centre and within the grid's span (an edge cell's episodes do
+        not leave the grid: a ±3 mm grid never runs a 3.2 mm error), from the episode's own seed
+        (so it depends on neither the workers nor a resume). 0 (the default) runs every episode at
+        the centre. The simulator is deterministic: with a deterministic policy the episodes of a
+        cell differ only through this.
     """
 
     x_mm: tuple[float, ...]
@@ -126,8 +128,12 @@ class SweepPlan:
 
     def jittered(self, centre: tuple[float, float], episode_seed: int) -> tuple[float, float]:
         """The varied value of the episode seeded ``episode_seed`` in the cell at ``centre`` (mm)."""
-        d = np.random.default_rng([episode_seed, _JITTER_STREAM]).uniform(-self.jitter_mm, self.jitter_mm, 2)
-        return (round(centre[0] + float(d[0]), 9), round(centre[1] + float(d[1]), 9))
+        u = np.random.default_rng([episode_seed, _JITTER_STREAM]).uniform(0.0, 1.0, 2)
+        out = []
+        for c, grid, ui in zip(centre, (self.x_mm, self.y_mm), u, strict=True):
+            lo, hi = max(c - self.jitter_mm, min(grid)), min(c + self.jitter_mm, max(grid))
+            out.append(round(lo + float(ui) * (hi - lo), 9))
+        return (out[0], out[1])
 
     def complete_cells(self, records: Sequence[EpisodeRecord]) -> set[tuple[int, int]]:
         """Cells with all their episodes among ``records`` (tagged by :meth:`tag`)."""
