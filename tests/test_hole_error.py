@@ -257,7 +257,8 @@ def test_cell_jitter_draws_each_episode_about_its_cell_centre() -> None:
 def test_a_jittered_sweep_records_each_episodes_error_and_refuses_another_jitter(tmp_path: Path) -> None:
     out = tmp_path / "j.h5"
     args = ["sweep-offsets", SMOKE, "--policy", "oracle", "--vary", "hole", "--x-mm", "-0.3:0.3:0.6",
-            "--y-mm", "0", "--episodes-per-cell", "2", "--seed", "2", "--workers", "1", "--out", str(out)]  # fmt: skip
+            "--y-mm", "0", "--episodes-per-cell", "2", "--seed", "2", "--workers", "1",
+            "--out", str(out)]  # fmt: skip
     res = runner.invoke(app, [*args, "--cell-jitter-mm", "0.3", "--json"])
     assert res.exit_code == 0, res.output
     assert json.loads(res.output[res.output.index("{") :])["cell_jitter_mm"] == 0.3
@@ -278,3 +279,46 @@ def test_a_jittered_sweep_records_each_episodes_error_and_refuses_another_jitter
         runner.invoke(app, [*args, "--cell-jitter-mm", "9"]), "--cell-jitter-mm", "lateral_limit_mm"
     )
     _one_error_line(runner.invoke(app, [*args, "--cell-jitter-mm", "-1"]), "--cell-jitter-mm")
+
+
+# ------------------------------------------------------------------ a policy keeps its own scales
+def test_a_policy_runs_only_on_a_task_with_its_training_state_scales(tmp_path: Path) -> None:
+    from stiffrl.agents.dqn import DQNAgent, PolicyFileError, save_policy
+    from stiffrl.experiments.rollout import make_policy
+
+    scaled = load_task(ROOT / "benchmarks" / "peg" / "state-scaled.yaml")  # f^m, tau^m of this cell's contact
+    peg = load_task(TASKS / "peg.yaml")  # the paper's f^m, tau^m
+    assert scaled.state.force_scale_N != peg.state.force_scale_N
+    path = tmp_path / "best.pt"
+    save_policy(
+        path, DQNAgent(8, 4, scaled.dqn, 0), {"task_name": scaled.name, "task_yaml": scaled.to_yaml()}
+    )
+    assert make_policy(scaled, str(path)).n_actions == 4  # its own task
+    for task in (peg, load_task(TASKS / "peg-soft-rot.yaml")):  # any task with another state: refused
+        with pytest.raises(PolicyFileError) as exc:
+            make_policy(task, str(path))
+        line = str(exc.value)
+        assert (
+            line.startswith(f"{path}: trained with state.force_scale_N [2.0, 2.0, 10.0]") and "\n" not in line
+        )
+        assert repr(task.name) in line
+    # a file that does not say what it was trained on is not checked (external or older files)
+    bare = tmp_path / "bare.pt"
+    save_policy(bare, DQNAgent(8, 4, scaled.dqn, 0), {"task_name": "peg"})
+    assert make_policy(peg, str(bare)).n_actions == 4
+    # and through the CLI: one line, exit 2, nothing written
+    res = runner.invoke(
+        app,
+        [
+            "evaluate",
+            str(TASKS / "peg.yaml"),
+            "--policy",
+            str(path),
+            "--episodes",
+            "1",
+            "--out",
+            str(tmp_path / "e.h5"),
+        ],
+    )
+    _one_error_line(res, "state.force_scale_N", "'peg'")
+    assert not (tmp_path / "e.h5").exists()

@@ -19,7 +19,7 @@ from typing import Any
 import numpy as np
 
 from stiffrl.agents.baselines import Policy, make_baseline
-from stiffrl.config import Task, task_from_yaml_text
+from stiffrl.config import Task, TaskError, task_from_yaml_text
 from stiffrl.experiments.backends import Backend, Work, as_backend
 from stiffrl.experiments.backends import default_workers as default_workers
 from stiffrl.io.results import EpisodeRecord, episode_record
@@ -102,10 +102,41 @@ def make_policy(task: Task, spec: str | PolicySource) -> Policy:
 
         return TcpPolicy(task, spec)
     if _is_file_spec(spec):
-        from stiffrl.agents.dqn import load_policy
+        from stiffrl.agents.dqn import PolicyFileError, load_policy
 
-        return load_policy(spec, expect_obs_dim=8, expect_n_actions=task.n_actions, content=content)
+        policy = load_policy(spec, expect_obs_dim=8, expect_n_actions=task.n_actions, content=content)
+        why = state_mismatch(policy.meta, task)
+        if why is not None:
+            raise PolicyFileError(f"{spec}: {why}")
+        return policy
     return make_baseline(task, spec)
+
+
+def state_mismatch(meta: dict[str, Any], task: Task) -> str | None:
+    """Why a policy whose file metadata is ``meta`` must not run on ``task`` (None: it may).
+
+    A policy sees the observation as its training task scaled it (``state``: the position, force
+    and torque scales, the goal depth and the bound). Run on a task that scales it otherwise, the
+    same contact would read as another state and the policy would act on numbers it never saw, with
+    nothing to show for it but wrong results. So the two ``state`` sections must be equal. A file
+    without its training task (``task_yaml``) is not checked.
+    """
+    text = meta.get("task_yaml")
+    if not text:
+        return None
+    try:
+        trained = task_from_yaml_text(str(text), "the policy file's task_yaml").state
+    except TaskError:  # a stored task this version cannot read: not this check's business
+        return None
+    have, want = trained.model_dump(mode="json"), task.state.model_dump(mode="json")
+    for key, value in have.items():
+        if want.get(key) != value:
+            return (
+                f"trained with state.{key} {value}, task {task.name!r} has {want.get(key)}: the policy would "
+                "read its observations on another scale; run it on the task it was trained on (its run "
+                "folder's task.yaml) or give the task that state section"
+            )
+    return None
 
 
 def run_episode(
