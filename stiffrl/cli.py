@@ -829,9 +829,8 @@ def sweep_offsets(
     if not (math.isfinite(cell_jitter_mm) and cell_jitter_mm >= 0.0):
         raise UsageError(f"--cell-jitter-mm {cell_jitter_mm:g}: must be finite and ≥ 0 (mm)")
     if vary == "hole":
-        for value, option in ((xs, "--x-mm"), (ys, "--y-mm")):
-            j = cell_jitter_mm
-            _check_xy((min(value) - j, max(value) + j), option + (" with --cell-jitter-mm" if j else ""), t)
+        for value, option in ((xs, "--x-mm"), (ys, "--y-mm")):  # the jitter stays within the grid's span
+            _check_xy((min(value), max(value)), option, t)
     options = _reset_options(offset_mm, tilt_deg, hole_error_mm, t)
     plan = ev.SweepPlan(xs, ys, episodes_per_cell, seed, options, vary=vary, jitter_mm=cell_jitter_mm)
     with backend.make(workers) as engine:

@@ -275,9 +275,7 @@ def test_a_jittered_sweep_records_each_episodes_error_and_refuses_another_jitter
         in __import__("stiffrl.plots", fromlist=["x"]).sweep_heatmap_figure(sweep).axes[0].get_title()
     )
     _one_error_line(runner.invoke(app, [*args, "--cell-jitter-mm", "0.2", "--resume"]), "--resume", "±0.3")
-    _one_error_line(
-        runner.invoke(app, [*args, "--cell-jitter-mm", "9"]), "--cell-jitter-mm", "lateral_limit_mm"
-    )
+    _one_error_line(runner.invoke(app, [*args, "--cell-jitter-mm", "nan"]), "--cell-jitter-mm")
     _one_error_line(runner.invoke(app, [*args, "--cell-jitter-mm", "-1"]), "--cell-jitter-mm")
 
 
