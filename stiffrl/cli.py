@@ -826,13 +826,14 @@ def sweep_offsets(
         raise UsageError("--offset-mm: the grid sets the start offset with --vary start; drop one")
     t = load_task(task)
     _policy_arg(t, policy)
-    if not (math.isfinite(cell_jitter_mm) and cell_jitter_mm >= 0.0):
-        raise UsageError(f"--cell-jitter-mm {cell_jitter_mm:g}: must be finite and ≥ 0 (mm)")
     if vary == "hole":
         for value, option in ((xs, "--x-mm"), (ys, "--y-mm")):  # the jitter stays within the grid's span
             _check_xy((min(value), max(value)), option, t)
     options = _reset_options(offset_mm, tilt_deg, hole_error_mm, t)
-    plan = ev.SweepPlan(xs, ys, episodes_per_cell, seed, options, vary=vary, jitter_mm=cell_jitter_mm)
+    try:  # the plan checks the jitter (finite, ≥ 0)
+        plan = ev.SweepPlan(xs, ys, episodes_per_cell, seed, options, vary=vary, jitter_mm=cell_jitter_mm)
+    except ValueError as exc:
+        raise UsageError(f"--cell-jitter-mm: {exc}") from None
     with backend.make(workers) as engine:
         attrs = run_metadata(
             t,
