@@ -34,11 +34,8 @@ class SoftLanding:
         self.inner = inner
         self.k4 = task.action_names.index("K4")
         self.k5 = task.action_names.index(task.oracle.alignment_action or "K5")
-        st = task.state
-        pzi = task.trajectory.start_height_mm * 1e-3
-        pzg = -st.goal_depth_mm * 1e-3
-        # obs[2] = (p_z − p_z0) / (p_z0 − p_z^g); p_z = −depth_m below the shaft top
-        self.obs_z_limit = (-depth_m - pzi) / (pzi - pzg)
+        # the observed p_z of the tip depth_m below the shaft top (the start taken at the planned height)
+        self.obs_z_limit = task.state.depth_obs(-depth_m, task.trajectory.start_height_mm * 1e-3)
 
     def reset(self, rng: np.random.Generator) -> None:
         self.inner.reset(rng)

@@ -37,10 +37,8 @@ class Schedule:
         self.n1, self.a, self.b = n1, a, b
         names = task.action_names
         self.k1, self.k2, self.k3, self.k4 = (names.index(k) for k in ("K1", "K2", "K3", "K4"))
-        pzi = task.trajectory.start_height_mm * 1e-3
-        pzg = -task.state.goal_depth_mm * 1e-3
-        # obs[2] = (p_z − p_z^i) / (p_z^i − p_z^g), p_z = −capture below the hole top
-        self.obs_z_limit = (-capture_mm * 1e-3 - pzi) / (pzi - pzg)
+        # the observed p_z of the tip capture_mm below the hole top (the start taken at the planned height)
+        self.obs_z_limit = task.state.depth_obs(-capture_mm * 1e-3, task.trajectory.start_height_mm * 1e-3)
         self.k = 0
         self.captured = False
 

@@ -671,6 +671,15 @@ class StateConfig(_Model):
             raise ValueError("scales must be positive")
         return v
 
+    def depth_obs(self, dz_m: float, dz_initial_m: float) -> float:
+        """The state's p_z for the tip ``dz_m`` above the believed hole's top (m, negative below it):
+        ``(dz − dz_i) / (dz_i − p_z^g)``, p_z^g = −goal depth; 0 at the start, −1 at the goal."""
+        return (dz_m - dz_initial_m) / (dz_initial_m + self.goal_depth_mm * 1e-3)
+
+    def depth_of(self, pz: float, dz_initial_m: float) -> float:
+        """The inverse of :meth:`depth_obs`: the tip's height above the believed hole's top (m)."""
+        return dz_initial_m + pz * (dz_initial_m + self.goal_depth_mm * 1e-3)
+
 
 class RewardConfig(_Model):
     """r = 1 − t/K on success, ``failure`` on failure, ``step_cost`` (≤ 0) otherwise.

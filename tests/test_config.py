@@ -199,3 +199,14 @@ def test_pipeline_with_actors_validates(tmp_path: Path) -> None:
     t = load_task(_write(tmp_path, MINIMAL + "dqn: {pipeline: true, actors: 2}\n"))
     assert t.dqn.pipeline and t.dqn.actors == 2
     assert load_task(_write(tmp_path, MINIMAL, "plain.yaml")).dqn.pipeline is False  # the default
+
+
+def test_the_state_depth_formula_and_its_inverse() -> None:
+    """p_z = (dz − dz_i)/(dz_i + goal depth): 0 at the start, −1 at the goal depth; depth_of undoes it."""
+    st = load_task(TASKS / "peg.yaml").state
+    dz_i = 1.5e-3
+    assert st.depth_obs(dz_i, dz_i) == 0.0
+    assert st.depth_obs(-st.goal_depth_mm * 1e-3, dz_i) == pytest.approx(-1.0, abs=1e-15)
+    assert st.depth_obs(0.0, dz_i) == pytest.approx(-1.5 / 11.5)
+    for dz in (-0.02, -3e-4, 0.0, 2e-3):
+        assert st.depth_of(st.depth_obs(dz, dz_i), dz_i) == pytest.approx(dz, abs=1e-15)

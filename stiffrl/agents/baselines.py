@@ -242,8 +242,7 @@ class SpiralPolicy:
     def _measured(self, obs: np.ndarray) -> tuple[float, float, float, float]:
         st = self.task.state
         x, y = float(obs[0]) * st.xy_scale_m, float(obs[1]) * st.xy_scale_m
-        pzi = self._pz_initial
-        z = pzi + float(obs[2]) * (pzi + st.goal_depth_mm * 1e-3)
+        z = st.depth_of(float(obs[2]), self._pz_initial)
         return x, y, z, float(obs[5]) * st.force_scale_N[2]
 
     def act(self, obs: np.ndarray, info: dict[str, Any]) -> ReferenceCommand:

@@ -608,12 +608,10 @@ class Episode:
         st = self.task.state
         out = np.empty(8, dtype=np.float32) if out is None else out
         rel = self.tip - self.nominal_hole
-        pzi = self.pz_initial
-        pzg = -st.goal_depth_mm * 1e-3
         w = self.wrench
         out[0] = rel[0] / st.xy_scale_m
         out[1] = rel[1] / st.xy_scale_m
-        out[2] = (rel[2] - pzi) / (pzi - pzg)
+        out[2] = st.depth_obs(rel[2], self.pz_initial)
         out[3] = w[0] / st.force_scale_N[0]
         out[4] = w[1] / st.force_scale_N[1]
         out[5] = w[2] / st.force_scale_N[2]

@@ -277,6 +277,7 @@ def export_bundle(
     import torch
 
     from stiffrl.agents.dqn import PolicyFileError, load_policy
+    from stiffrl.experiments.rollout import state_mismatch  # not at the top: serve needs no h5py
 
     policy_path, out = Path(policy_path), Path(out)
     onnx = _require_onnx()
@@ -293,6 +294,9 @@ def export_bundle(
             f"{policy_path}: {policy.obs_dim} observations and {policy.n_actions} actions; "
             f"task {t.name!r} has 8 and {t.n_actions}"
         )
+    why = state_mismatch(policy.meta, t)
+    if why is not None:  # the manifest would tell the controller the wrong scales
+        raise BundleError(f"{policy_path}: {why}")
     task_yaml = t.to_yaml()
     net = policy.net.cpu().eval()
     model_bytes = _onnx_bytes(net)

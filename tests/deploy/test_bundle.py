@@ -95,6 +95,19 @@ def test_export_refuses_a_position_method_task(run_dir: Path, tmp_path: Path) ->
     assert not (tmp_path / "b").exists()
 
 
+def test_export_refuses_a_task_with_other_state_scales(run_dir: Path, tmp_path: Path) -> None:
+    """The manifest's scales are the task's: a task that scales the state otherwise than the training
+    task would ship a controller that feeds the network numbers on another scale."""
+    scaled = TASKS.parent / "benchmarks" / "peg" / "state-scaled.yaml"
+    res = runner.invoke(
+        app, ["export", str(run_dir / "best.pt"), "--out", str(tmp_path / "b"), "--task", str(scaled)]
+    )
+    assert res.exit_code == 2
+    line = res.output.strip()
+    assert "\n" not in line and "trained with state.force_scale_N [20.0, 20.0, 40.0]" in line, line
+    assert not (tmp_path / "b").exists()
+
+
 def test_a_failed_check_writes_nothing(
     run_dir: Path, tmp_path: Path, monkeypatch: pytest.MonkeyPatch
 ) -> None:
