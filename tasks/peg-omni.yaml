@@ -2,7 +2,8 @@
 # at (-3, +3) mm from the believed hole so that the true hole always lies toward +x and -y, the only
 # directions its K1-K3 slide. This variant starts straight over the believed hole and gives the agent
 # an action for every direction: K1 rotated to the four diagonals, K2 and K3 mirrored, and K4.
-# Everything else (cell, controller, K_r 0.75, 10 mm/s, 3 s, tilt 0-2°, DQN) is tasks/peg.yaml's.
+# Everything else (cell, controller, K_r 0.75, 10 mm/s, tilt 0-2°, DQN) is tasks/peg.yaml's; the episode
+# stays 3 s (below), where this variant's results were measured.
 extends: peg.yaml
 name: peg-omni
 description: Peg-in-hole, 20 µm clearance, start over the believed hole, hole error uniform in a 3 mm disc, 9 actions (4 diagonal K1, ±x K2, ±y K3, K4).
@@ -52,3 +53,6 @@ oracle:
   # off the axis, the depth rule switched to K4 there and the peg stayed on the rim (2° grid: e = (-2, 0),
   # (-3, 0), (-2, 2) mm timed out); sliding on to the capture radius inserted them
   inserted_depth_mm: null
+
+termination:
+  max_steps: 150                    # assumption: 3 s, where this variant was trained and measured (docs/peg-evaluation.md); tasks/peg.yaml went to 4 s in session 9 for the start 4.2 mm away, this one starts over the believed hole (≤ 3 mm to go)

@@ -115,7 +115,7 @@ reward:
   step_cost: -0.005                 # assumption: stalling is not free: a greedy policy that waits in K4 pays per 20 ms step (the paper's reward has no such term; with 0 the greedy checkpoints swung between 0/10 and 8/10)
 
 termination:
-  max_steps: 150                    # assumption: 3 s. With the paper's 500 steps and γ = 0.99 a greedy policy learned to stall (DESIGN §3, sixth round). At 10 mm/s the oracle's slowest corner of the ±3 mm grid took 2.1 s; random switching still succeeds at small errors (4/4 at zero error, 1/4 at the far corner within 4 s), leaving the agent successes to learn from (tasks/peg-paper-kr50.yaml: 200 at 5 mm/s)
+  max_steps: 200                    # assumption: 4 s. With the paper's 500 steps and γ = 0.99 a greedy policy learned to stall (DESIGN §3, sixth round). At 10 mm/s the oracle's slowest corner of the ±3 mm grid took 2.1 s; with 3 s (150, the default of sessions 6-8, kept in benchmarks/peg/steps150.yaml) the learned policies timed out on the block's top face in the grid's edge cells; trained with 4 s, seeds 1/2/3 had 40/32/35 (0°) and 39/37/34 (2°) of the 49 grid cells at >= 95 %, against 32/10/28 and 36/36/30 with 3 s (docs/peg-evaluation.md); random switching still succeeds often enough to learn from
   success_depth_mm: 10.0            # assumption
   success_lateral_mm: 1.0           # assumption: and the tip within 1 mm of the true hole axis (inside the hole)
   force_limit_N: 50.0               # assumption: damage limit

@@ -29,6 +29,15 @@ def test_the_default_peg_task_has_a_soft_rotational_block_and_the_paper_translat
     np.testing.assert_allclose(np.diag(ks["K4"].base), [300, 300, 800, 0.75, 0.75, 0.75])
     assert t.initial.hole_error.distribution == "square" and t.initial.hole_error.half_width_mm == 3.5
     assert t.initial.tilt_deg == (0.0, 2.0)
+    assert t.termination.max_steps == 200  # 4 s since session 9
+
+
+def test_the_3s_variant_is_the_default_but_for_its_episode_length() -> None:
+    """benchmarks/peg/steps150.yaml reproduces the 3 s default the session-6 policies were trained on."""
+    default = load_task(TASKS / "peg.yaml").model_dump(mode="json")
+    old = load_task(TASKS.parent / "benchmarks" / "peg" / "steps150.yaml").model_dump(mode="json")
+    assert old["termination"].pop("max_steps") == 150 and default["termination"].pop("max_steps") == 200
+    assert old == default
 
 
 def test_peg_task_values() -> None:

@@ -10,3 +10,6 @@ state:
   force_scale_N: [2.0, 2.0, 10.0]   # assumption: about the largest search-phase reading
   torque_scale_Nm: [0.05, 0.05]     # assumption: likewise
   bound: 50.0                       # assumption: the clip, past every termination limit at these scales (the 2 Nm torque limit is 40)
+
+termination:
+  max_steps: 150                    # 3 s, tasks/peg.yaml's until session 9, where this study was measured
