@@ -244,7 +244,8 @@ def test_train_seeds_in_parallel_equals_training_them_one_by_one(tmp_path: Path)
         if k != "wall_s":
             assert np.array_equal(v, b.episodes()[k], equal_nan=True), k
     for k, v in a.evals().items():
-        assert np.array_equal(v, b.evals()[k], equal_nan=True), k
+        if k != "wall_s":
+            assert np.array_equal(v, b.evals()[k], equal_nan=True), k
     x = np.linspace(-1, 1, 8, dtype=np.float32)
     pa, pb = load_policy(runs["5"] / "best.pt"), load_policy(single / "best.pt")
     assert np.array_equal(pa.q_values(x), pb.q_values(x))

@@ -143,7 +143,7 @@ def test_pipelined_training_actors_on_ray_give_the_local_run(tmp_path: Path) -> 
         if k != "wall_s":
             assert np.array_equal(ea[k], eb[k], equal_nan=True), k
     assert la.evals() is not None and all(
-        np.array_equal(la.evals()[k], lb.evals()[k], equal_nan=True) for k in la.evals()
+        np.array_equal(la.evals()[k], lb.evals()[k], equal_nan=True) for k in la.evals() if k != "wall_s"
     )
     assert all(torch.equal(ca["agent"]["q"][k], cb["agent"]["q"][k]) for k in ca["agent"]["q"])
     assert torch.equal(ca["actor_policy"], cb["actor_policy"])

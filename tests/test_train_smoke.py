@@ -60,7 +60,8 @@ def test_smoke_training_run_is_real_and_deterministic(tmp_path: Path) -> None:
         if k != "wall_s":
             assert np.array_equal(v, eb[k], equal_nan=True), k
     for k, v in log.evals().items():
-        assert np.array_equal(v, log_b.evals()[k], equal_nan=True), k
+        if k != "wall_s":
+            assert np.array_equal(v, log_b.evals()[k], equal_nan=True), k
     pa, pb = load_policy(a / "best.pt"), load_policy(b / "best.pt")
     x = np.linspace(-1, 1, 8, dtype=np.float32)
     assert np.array_equal(pa.q_values(x), pb.q_values(x))

@@ -15,7 +15,9 @@ Layout, schema version 1::
                          env_steps (int64, cumulative env steps at its end), and any extra float
                          columns the run asked for (listed in the group's ``extra`` attr)
     /evals/<field>       one entry per greedy evaluation: episode (int64, training episodes done),
-                         success_rate, mean_return, mean_time_s (NaN when no success), n (int32)
+                         success_rate, mean_return, mean_time_s (NaN when no success), n (int32),
+                         wall_s (float64, the run's wall-clock s at the end of the evaluation, all
+                         sessions; NaN in logs written before it was kept)
     /steps/              only when per-step records were kept: actions (int32), rewards (float64),
                          offsets (int64, n_episodes + 1; episode i is offsets[i]:offsets[i+1])
 
@@ -61,6 +63,7 @@ EVAL_FIELDS: dict[str, Any] = {
     "mean_return": np.float64,
     "mean_time_s": np.float64,
     "n": np.int32,
+    "wall_s": np.float64,
 }
 
 
@@ -148,14 +151,22 @@ class TrainLog:
             self._actions = self._rewards = None
 
     def add_eval(
-        self, episode: int, success_rate: float, mean_return: float, mean_time_s: float | None, n: int
+        self,
+        episode: int,
+        success_rate: float,
+        mean_return: float,
+        mean_time_s: float | None,
+        n: int,
+        wall_s: float | None = None,
     ) -> None:
-        """Append one greedy evaluation (after ``episode`` training episodes, over ``n`` episodes)."""
+        """Append one greedy evaluation (after ``episode`` training episodes, over ``n`` episodes;
+        ``wall_s``: the run's wall-clock seconds when it ended)."""
         self._ev["episode"].append(int(episode))
         self._ev["success_rate"].append(float(success_rate))
         self._ev["mean_return"].append(float(mean_return))
         self._ev["mean_time_s"].append(_float(mean_time_s))
         self._ev["n"].append(int(n))
+        self._ev["wall_s"].append(_float(wall_s))
 
     def truncate(self, n_episodes: int) -> None:
         """Keep the first ``n_episodes`` episodes and the evaluations made at or before them."""
@@ -216,7 +227,7 @@ class TrainLog:
         log._ep = {k: list(state["episodes"][k]) for k in EPISODE_FIELDS}
         log._counts = [list(c) for c in state["action_counts"]]
         log._extra = {k: list(v) for k, v in state["extra"].items()}
-        log._ev = {k: list(state["evals"][k]) for k in EVAL_FIELDS}
+        log._ev = _eval_columns(state["evals"])
         log._actions = None if state["actions"] is None else [list(a) for a in state["actions"]]
         log._rewards = None if state["rewards"] is None else [list(r) for r in state["rewards"]]
         return log
@@ -254,6 +265,14 @@ class TrainLog:
                         s.create_dataset(k, data=v, compression="lzf" if v.size > 1024 else None)
 
 
+def _eval_columns(cols: Mapping[str, Any]) -> dict[str, list[Any]]:
+    """The evaluation columns from a checkpoint or file; ``wall_s``, kept since session 9, is NaN
+    in older ones (every other column is required)."""
+    out = {k: list(cols[k]) for k in EVAL_FIELDS if k != "wall_s"}
+    out["wall_s"] = list(cols["wall_s"]) if "wall_s" in cols else [math.nan] * len(out["episode"])
+    return out
+
+
 def _attr_value(v: Any) -> Any:
     if isinstance(v, str | int | float | bool | np.integer | np.floating):
         return v
@@ -275,7 +294,7 @@ def read_trainlog(path: str | Path) -> TrainLog:
         log._counts = g["action_counts"][()].reshape(-1, log.n_actions).tolist()
         log._extra = {k: g[k][()].tolist() for k in json.loads(g.attrs.get("extra", "[]"))}
         e = f["evals"]
-        log._ev = {k: e[k][()].tolist() for k in EVAL_FIELDS}
+        log._ev = _eval_columns({k: e[k][()].tolist() for k in EVAL_FIELDS if k in e})
         if "steps" in f:
             a, r, off = (f["steps"][k][()] for k in ("actions", "rewards", "offsets"))
             log._actions = [a[off[i] : off[i + 1]].tolist() for i in range(len(off) - 1)]

@@ -145,7 +145,9 @@ def _assert_same_run(d1: Path, d2: Path) -> None:
     for k in e1:
         if k != "wall_s":
             assert _same(e1[k], e2[k]), k
-    assert _same(l1.evals(), l2.evals())
+    v1, v2 = l1.evals(), l2.evals()
+    assert v1.pop("wall_s").shape == v2.pop("wall_s").shape  # the run's clock at each evaluation
+    assert _same(v1, v2)
     assert _same(l1.steps(), l2.steps())
     c1, c2 = load_checkpoint(d1 / "latest.pt"), load_checkpoint(d2 / "latest.pt")
     assert _same(c1["agent"], c2["agent"])
@@ -185,6 +187,9 @@ def test_dqn_learns_the_corridor(tmp_path: Path) -> None:
     assert 0.02 <= mean_t <= 0.02 * 6  # a greedy success takes 2–5 steps (+ slips) of 20 ms
     assert res.time_in_env_s + res.time_in_learning_s <= res.wall_s
     assert res.episodes_done == 150
+    # each evaluation's wall clock: the run's, growing, and the last one within the run's total
+    assert np.all(ev["wall_s"] > 0) and np.all(np.diff(ev["wall_s"]) > 0)
+    assert ev["wall_s"][-1] <= res.wall_s + 1e-9
 
 
 # ------------------------------------------------------------------------ determinism, resume
@@ -367,6 +372,16 @@ def test_trainlog_round_trip(tmp_path: Path) -> None:
     assert np.isnan(ep["peak_force_N"][0]) and ep["peak_force_N"][1:].tolist() == [10.0, 15.0]
     assert back.evals()["success_rate"].tolist() == [pytest.approx(2 / 3)]
     assert np.isnan(back.evals()["mean_time_s"][0])
+    assert np.isnan(back.evals()["wall_s"][0])  # not given
+    # a log written before evaluations kept their wall clock still reads (NaN), and so does its state
+    import h5py
+
+    with h5py.File(path, "a") as f:
+        del f["evals"]["wall_s"]
+    assert np.isnan(read_trainlog(path).evals()["wall_s"]).tolist() == [True]
+    old = log.state_dict()
+    del old["evals"]["wall_s"]
+    assert np.isnan(TrainLog.from_state_dict(old).evals()["wall_s"]).tolist() == [True]
     actions, rewards, offsets = back.steps()
     assert actions.tolist() == [0, 0, 1, 0, 1, 2] and offsets.tolist() == [0, 1, 3, 6]
     assert rewards.tolist() == [0.0, 0.0, -1.0, 0.0, -1.0, 1.0]
