@@ -672,7 +672,7 @@ class _Run:
         """Evaluate the greedy policy after episode ``k``; a new best goes to ``best.pt``; then save."""
         t0 = time.perf_counter()
         rate, mean_ret, mean_t = greedy(self.agent, self.eval_seeds, self.clock)
-        wall = self.clock.wall + time.perf_counter() - t0  # the run's clock at the end of it
+        self.clock.wall += time.perf_counter() - t0  # the run's clock at its end, saved below too
         ev = EvalResult(k, rate, mean_ret, mean_t, len(self.eval_seeds))
         best = self.best
         if best is None or (ev.success_rate, ev.mean_return) > (best.success_rate, best.mean_return):
@@ -680,7 +680,7 @@ class _Run:
             policy_meta = {**self.meta, "task_name": self.task_name, "seed": self.seed}
             save_policy(self.run_dir / BEST, self.agent, {**policy_meta, "eval": asdict(ev)})
             self.best = ev
-        self.log.add_eval(k, rate, mean_ret, mean_t, len(self.eval_seeds), wall)
+        self.log.add_eval(k, rate, mean_ret, mean_t, len(self.eval_seeds), self.clock.wall)
         self.save(k)
         return ev
 

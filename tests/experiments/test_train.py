@@ -190,6 +190,7 @@ def test_dqn_learns_the_corridor(tmp_path: Path) -> None:
     # each evaluation's wall clock: the run's, growing, and the last one within the run's total
     assert np.all(ev["wall_s"] > 0) and np.all(np.diff(ev["wall_s"]) > 0)
     assert ev["wall_s"][-1] <= res.wall_s + 1e-9
+    assert ev["wall_s"][-1] == log.attrs["wall_s"]  # the file's clock counts its last evaluation
 
 
 # ------------------------------------------------------------------------ determinism, resume
