@@ -27,14 +27,13 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
-import numpy as np
 import torch
 
 from stiffrl.config import load_task
 from stiffrl.experiments import train as tr
 from stiffrl.experiments.actors import ActorEpisode, ActorJob, Collector, parallel_collector
 from stiffrl.experiments.backends import LocalBackend
-from stiffrl.io.trainlog import read_trainlog
+from stiffrl.io.trainlog import differing_columns, read_trainlog
 
 
 @dataclass
@@ -99,27 +98,39 @@ def _run(task: Any, workers: int, episodes: int, seed: int, run_dir: Path) -> tu
     return wall, times, result
 
 
+def _pool_start(times: _Times, workers: int) -> float:
+    """The worker pool's start (spawn, imports, env builds), estimated from the first round: its
+    collect call less the busiest worker's episodes, taken as the larger of the round's slowest
+    episode and its episodes shared evenly (an episode does not say which worker ran it)."""
+    return max(0.0, times.collect[0] - max(times.slowest[0], times.episodes[0] / workers))
+
+
 def _breakdown(wall: float, times: _Times, result: Any, workers: int) -> str:
     """Where a run on worker processes spent its wall time."""
     n_eval = 1  # the evaluation's collect call is the last one
     rounds = len(times.collect) - n_eval
-    first_start = times.collect[0] - times.slowest[0]  # the pool's start: spawn, imports, env builds
+    first_start = _pool_start(times, workers)
     waiting = sum(c - m for c, m in zip(times.collect[:rounds], times.meanwhile[:rounds], strict=True))
     learner_in_rounds = sum(times.meanwhile[:rounds])
     learner_alone = result.time_in_learning_s - learner_in_rounds
-    idle = sum(workers * s - e for s, e in zip(times.slowest[:rounds], times.episodes[:rounds], strict=True))
+    # worker-seconds of the rounds' collect calls not spent in an episode (dispatch, imbalance, the
+    # learner's steps outlasting the round); the pool's start is not counted
+    idle = sum(workers * c - e for c, e in zip(times.collect[:rounds], times.episodes[:rounds], strict=True))
+    idle -= workers * first_start
     rest = wall - sum(times.collect[:rounds]) - learner_alone - times.evaluation
     return (
         f"{wall:.1f} s = waiting for the actors {waiting:.1f} (of which the pool's start {first_start:.1f})"
         f" + learner {learner_alone:.1f} between rounds, {learner_in_rounds:.1f} while they ran"
         f" + evaluation {times.evaluation:.1f} + the rest {rest:.1f};"
-        f" workers idle for a round's slowest episode {idle:.1f} worker-s over {rounds} rounds"
+        f" workers idle (not in an episode) {idle:.1f} of their"
+        f" {workers * (sum(times.collect[:rounds]) - first_start):.1f} worker-s in the rounds"
+        f" over {rounds} rounds"
     )
 
 
 def _same(a: tuple[Any, Any], b: tuple[Any, Any]) -> bool:
     (la, ca), (lb, cb) = a, b
-    return all(np.array_equal(la[k], lb[k], equal_nan=True) for k in la if k != "wall_s") and all(
+    return not differing_columns(la, lb) and all(
         torch.equal(ca["agent"]["q"][k], cb["agent"]["q"][k]) for k in ca["agent"]["q"]
     )
 
@@ -172,7 +183,7 @@ def main() -> int:
                     runs.setdefault(w, (log, tr.load_checkpoint(run_dir / "latest.pt")))
                     rate = 60 * args.episodes / wall
                     best[w] = max(best.get(w, 0.0), rate)
-                    start = times.collect[0] - times.slowest[0] if w > 1 else 0.0
+                    start = _pool_start(times, w) if w > 1 else 0.0
                     best_run[w] = max(best_run.get(w, 0.0), 60 * args.episodes / (wall - start))
                     steps = int(log["steps"].sum())
                     line = f"{schedule} workers {w} run {rep + 1}: {args.episodes} episodes ({steps} steps), "

@@ -520,7 +520,8 @@ def train(
         int,
         typer.Option(
             min=1,
-            help="Processes for the greedy held-out evaluations (the training episodes are sequential); "
+            help="Processes for the actors' episodes (a round of the task's dqn.actors) and the greedy "
+            "held-out evaluations; "
             "with --seeds, runs trained at once. The runs are identical for any number.",
         ),
     ] = 1,

@@ -226,7 +226,7 @@ def test_ray_is_imported_only_for_the_ray_backend() -> None:
 @pytest.mark.slow
 def test_train_seeds_in_parallel_equals_training_them_one_by_one(tmp_path: Path) -> None:
     from stiffrl.agents.dqn import load_policy
-    from stiffrl.io.trainlog import read_trainlog
+    from stiffrl.io.trainlog import differing_columns, read_trainlog
 
     base = ["train", SMOKE, "--episodes", "2"]
     res = runner.invoke(app, [*base, "--seeds", "4,5", "--workers", "2", "--out", str(tmp_path / "multi")])
@@ -240,12 +240,8 @@ def test_train_seeds_in_parallel_equals_training_them_one_by_one(tmp_path: Path)
         assert (runs["5"] / name).is_file(), name
     assert (runs["5"] / "task.yaml").read_text() == (single / "task.yaml").read_text()
     a, b = read_trainlog(runs["5"] / "train.h5"), read_trainlog(single / "train.h5")
-    for k, v in a.episodes().items():
-        if k != "wall_s":
-            assert np.array_equal(v, b.episodes()[k], equal_nan=True), k
-    for k, v in a.evals().items():
-        if k != "wall_s":
-            assert np.array_equal(v, b.evals()[k], equal_nan=True), k
+    assert differing_columns(a.episodes(), b.episodes()) == []
+    assert differing_columns(a.evals(), b.evals()) == []
     x = np.linspace(-1, 1, 8, dtype=np.float32)
     pa, pb = load_policy(runs["5"] / "best.pt"), load_policy(single / "best.pt")
     assert np.array_equal(pa.q_values(x), pb.q_values(x))

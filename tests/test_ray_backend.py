@@ -11,7 +11,6 @@ from collections.abc import Iterator
 from pathlib import Path
 from typing import Any
 
-import numpy as np
 import pytest
 import torch
 from typer.testing import CliRunner
@@ -21,7 +20,7 @@ from stiffrl.config import load_task
 from stiffrl.experiments import backends as be
 from stiffrl.experiments import rollout as ro
 from stiffrl.io.results import read_sweep
-from stiffrl.io.trainlog import read_trainlog
+from stiffrl.io.trainlog import differing_columns, read_trainlog
 
 ray = pytest.importorskip("ray")
 
@@ -139,11 +138,7 @@ def test_pipelined_training_actors_on_ray_give_the_local_run(tmp_path: Path) -> 
     )
     ea, eb = la.episodes(), lb.episodes()
     assert len(ea["episode"]) == 4
-    for k in ea:
-        if k != "wall_s":
-            assert np.array_equal(ea[k], eb[k], equal_nan=True), k
-    assert la.evals() is not None and all(
-        np.array_equal(la.evals()[k], lb.evals()[k], equal_nan=True) for k in la.evals() if k != "wall_s"
-    )
+    assert differing_columns(ea, eb) == []
+    assert differing_columns(la.evals(), lb.evals()) == []
     assert all(torch.equal(ca["agent"]["q"][k], cb["agent"]["q"][k]) for k in ca["agent"]["q"])
     assert torch.equal(ca["actor_policy"], cb["actor_policy"])

@@ -10,7 +10,7 @@ from typer.testing import CliRunner
 
 from stiffrl.agents.dqn import load_policy
 from stiffrl.cli import app
-from stiffrl.io.trainlog import read_trainlog
+from stiffrl.io.trainlog import differing_columns, read_trainlog
 
 TASKS = Path(__file__).resolve().parents[1] / "tasks"
 runner = CliRunner()
@@ -56,12 +56,8 @@ def test_smoke_training_run_is_real_and_deterministic(tmp_path: Path) -> None:
     assert not (b / ".eval-policy.pt").exists()
     log_b = read_trainlog(b / "train.h5")
     eb = log_b.episodes()
-    for k, v in eps.items():
-        if k != "wall_s":
-            assert np.array_equal(v, eb[k], equal_nan=True), k
-    for k, v in log.evals().items():
-        if k != "wall_s":
-            assert np.array_equal(v, log_b.evals()[k], equal_nan=True), k
+    assert differing_columns(eps, eb) == []
+    assert differing_columns(log.evals(), log_b.evals()) == []
     pa, pb = load_policy(a / "best.pt"), load_policy(b / "best.pt")
     x = np.linspace(-1, 1, 8, dtype=np.float32)
     assert np.array_equal(pa.q_values(x), pb.q_values(x))

@@ -66,6 +66,23 @@ EVAL_FIELDS: dict[str, Any] = {
     "wall_s": np.float64,
 }
 
+WALL_CLOCK_FIELDS = frozenset({"wall_s"})
+"""Columns (episode and evaluation) that measure time, so differ between equal runs."""
+
+
+def differing_columns(
+    a: Mapping[str, Any], b: Mapping[str, Any], *, ignore: frozenset[str] = WALL_CLOCK_FIELDS
+) -> list[str]:
+    """The columns in which two logs' tables (``episodes()``, ``evals()``) differ, NaN equal to NaN,
+    the wall-clock ones aside: ``[]`` for two runs that are the same run. A column in one table only
+    differs."""
+
+    def same(x: Any, y: Any) -> bool:
+        x, y = np.asarray(x), np.asarray(y)
+        return x.dtype == y.dtype and np.array_equal(x, y, equal_nan=x.dtype.kind in "fc")
+
+    return [k for k in sorted((set(a) | set(b)) - ignore) if k not in a or k not in b or not same(a[k], b[k])]
+
 
 class TrainLogError(ValueError):
     """A file that is not a readable stiffrl training log; ``str()`` is the one-line reason."""

@@ -26,7 +26,7 @@ from stiffrl.experiments.train import (
     train,
     train_episode_seed,
 )
-from stiffrl.io.trainlog import TrainLog, TrainLogError, read_trainlog
+from stiffrl.io.trainlog import TrainLog, TrainLogError, differing_columns, read_trainlog
 
 torch.set_num_threads(1)
 
@@ -142,12 +142,10 @@ def _assert_same_run(d1: Path, d2: Path) -> None:
     l1, l2 = read_trainlog(d1 / "train.h5"), read_trainlog(d2 / "train.h5")
     e1, e2 = l1.episodes(), l2.episodes()
     assert e1.keys() == e2.keys()
-    for k in e1:
-        if k != "wall_s":
-            assert _same(e1[k], e2[k]), k
+    assert differing_columns(e1, e2) == []
     v1, v2 = l1.evals(), l2.evals()
-    assert v1.pop("wall_s").shape == v2.pop("wall_s").shape  # the run's clock at each evaluation
-    assert _same(v1, v2)
+    assert v1["wall_s"].shape == v2["wall_s"].shape  # the run's clock at each evaluation
+    assert differing_columns(v1, v2) == []
     assert _same(l1.steps(), l2.steps())
     c1, c2 = load_checkpoint(d1 / "latest.pt"), load_checkpoint(d2 / "latest.pt")
     assert _same(c1["agent"], c2["agent"])
@@ -396,6 +394,16 @@ def test_trainlog_round_trip(tmp_path: Path) -> None:
         log.add_episode({k: v for k, v in _row(4, 3).items() if k != "steps"})
     with pytest.raises(ValueError, match="shadows"):
         log.add_episode(_row(4, 3), {"return": 1.0})
+
+
+def test_differing_columns_skips_only_the_wall_clock() -> None:
+    a = {"episode": np.arange(3), "return": np.array([0.5, np.nan, 1.0]), "wall_s": np.ones(3)}
+    b = {**a, "wall_s": np.zeros(3)}
+    assert differing_columns(a, b) == []  # NaN equals NaN; the clock is not compared
+    assert differing_columns(a, {**b, "return": np.array([0.5, np.nan, 1.5])}) == ["return"]
+    assert differing_columns(a, {**b, "episode": np.arange(3.0)}) == ["episode"]  # the dtype counts
+    assert differing_columns(a, {k: v for k, v in b.items() if k != "return"}) == ["return"]
+    assert differing_columns(a, b, ignore=frozenset()) == ["wall_s"]
 
 
 def test_read_trainlog_rejects_other_files(tmp_path: Path) -> None:
