@@ -12,6 +12,7 @@ from stiffrl.control.stiffness import action_set
 
 TASKS = Path(__file__).resolve().parents[1] / "tasks"
 ALL_TASKS = sorted(TASKS.glob("*.yaml"))
+BENCHMARK_TASKS = sorted((TASKS.parent / "benchmarks").rglob("*.yaml"))
 
 
 @pytest.mark.parametrize("path", ALL_TASKS, ids=lambda p: p.name)
@@ -21,6 +22,12 @@ def test_every_shipped_task_validates(path: Path) -> None:
     if task.method == "stiffness":
         assert task.action_names == [name for name, _ in action_set(task.stiffness)]
     assert task.ticks_per_action == round(task.agent.period_ms / task.controller.period_ms)
+
+
+@pytest.mark.parametrize("path", BENCHMARK_TASKS, ids=lambda p: str(p.relative_to(TASKS.parent)))
+def test_every_benchmark_task_validates(path: Path) -> None:
+    """The task files the benchmarks' tables were measured with stay loadable as the schema moves."""
+    assert load_task(path).n_actions >= 1
 
 
 def test_the_default_peg_task_has_a_soft_rotational_block_and_the_paper_translational_ones() -> None:
