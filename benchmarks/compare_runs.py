@@ -19,6 +19,7 @@ from __future__ import annotations
 
 import argparse
 import math
+import sys
 from collections import defaultdict
 from pathlib import Path
 
@@ -51,6 +52,9 @@ def main() -> int:
     print("| " + " | ".join(head) + " |")
     print("|---|---|---|---|---|---|---|")
     for run in args.runs:
+        if not (run / "train.h5").is_file():  # a run that has not written its first log yet
+            print(f"{run}: no train.h5 yet, left out", file=sys.stderr)
+            continue
         try:
             log = read_trainlog(run / "train.h5")
         except TrainLogError as exc:
