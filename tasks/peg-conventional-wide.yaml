@@ -22,5 +22,9 @@ oracle:
     x_aligned: "-y"
     captured: hold
 
+dqn:
+  actors: 1                         # assumption: the classic loop, where this baseline was measured (peg.yaml learns from pipelined rounds of 4 since session 10)
+  pipeline: false
+
 deploy:
   safe_action: hold                 # assumption: the watchdog holds the reference (actions here are moves, not matrices)

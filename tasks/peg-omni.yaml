@@ -42,6 +42,10 @@ initial:
     radius_mm: 3.0                  # assumption: the paper's 3 mm error bound, now in any direction
   # tilt_deg: [0, 2] from peg.yaml (one policy for 0° and 2°)
 
+dqn:
+  actors: 1                         # assumption: the classic loop, where this variant was measured (peg.yaml learns from pipelined rounds of 4 since session 10)
+  pipeline: false
+
 oracle:
   # assumption: the privileged oracle picks, from the true hole position, the slide matrix whose deflection
   # under +1 N f_z points closest to the hole (an axis within align_mm counts as aligned), K4 once captured;

@@ -17,3 +17,6 @@ initial:
   tilt_deg: 0.0                     # paper: 0° (2° in the tilted experiment)
 termination:
   max_steps: 200                    # assumption: 4 s (see peg.yaml's history, DESIGN §3)
+dqn:
+  actors: 1                         # assumption: the classic loop (the learner acts at every step), where this task's results and those of every task extending it (gear, smoke, conventional, ...) were measured; peg.yaml learns from pipelined rounds of 4 since session 10
+  pipeline: false

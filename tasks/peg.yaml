@@ -146,8 +146,8 @@ dqn:                                # assumption: all of it (DESIGN §5 starting
   grad_clip: 10.0
   eval_every_episodes: 25           # greedy evaluation on held-out seeds; best.pt is the best of these
   eval_episodes: 20
-  actors: 1                         # episodes per round of actors (train --workers spreads a round over processes); 1 = the classic loop, the learner acts at every step
-  pipeline: false                   # assumption: true (with actors ≥ 2) = round r+1 is collected with the weights from before round r was learnt, while the learner learns round r, so no core waits for the learner (docs/actors.md); its cost in episodes to converge on this task is not measured yet
+  actors: 4                         # assumption: episodes per round of actors (train --workers spreads a round over processes; the run is the same for any number); 1 = the classic loop (benchmarks/peg/actors1.yaml), the learner acts at every step
+  pipeline: true                    # assumption: round r+1 is collected with the weights from before round r was learnt, while the learner learns round r, so no core waits for the learner (docs/actors.md). Seeds 1/2/3, 500 episodes, --workers 2: 627/530/561 s, first greedy evaluation >= 90 % after episode -/225/200 (4.6/4.4 min), plateau (mean of the evaluations after episode 250) 0.63/0.83/0.89; actors: 1: -/-/250 and 0.79/0.64/0.91 in 940-1900 s (docs/results.md)
 
 oracle:                             # assumption: the privileged baseline's thresholds (DESIGN §3 prototype values)
   align_mm: 0.3

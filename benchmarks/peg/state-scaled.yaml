@@ -13,3 +13,6 @@ state:
 
 termination:
   max_steps: 150                    # 3 s, tasks/peg.yaml's until session 9, where this study was measured
+dqn:
+  actors: 1                         # the classic loop, the default's learner until session 10, where this study was measured
+  pipeline: false

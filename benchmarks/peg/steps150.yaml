@@ -1,6 +1,10 @@
-# tasks/peg.yaml with the 3 s episode (150 agent steps) it had from issue 15 until session 9: the three
+# tasks/peg.yaml with the 3 s episode (150 agent steps) it had from issue 15 until session 9, and the
+# classic DQN loop (the default until session 10): the three
 # learned policies of docs/peg-evaluation.md's "3 s episodes" sections were trained and measured on it.
 extends: ../../tasks/peg.yaml
 name: peg
 termination:
   max_steps: 150                    # assumption: 3 s (the default before session 9)
+dqn:
+  actors: 1                         # assumption: the classic loop, the default's learner until session 10
+  pipeline: false

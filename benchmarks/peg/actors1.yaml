@@ -1,0 +1,9 @@
+# tasks/peg.yaml with the classic DQN loop (one episode at a time, the learner acting at every step):
+# the default of session 9, on which docs/peg-evaluation.md's "actors: 1" seeds 1-3 (4 s episodes)
+# were trained (as peg-steps200, identical but for the name). Session 10 made pipelined rounds of 4
+# the default (docs/results.md, "Training on both cores").
+extends: ../../tasks/peg.yaml
+name: peg-actors1
+dqn:
+  actors: 1                         # assumption: the classic loop
+  pipeline: false
