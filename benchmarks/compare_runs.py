@@ -76,18 +76,19 @@ def main() -> int:
         print(
             f"| {run.name} | {seed} | {len(log)} | {_fmt_s(float(log.attrs.get('wall_s', math.nan)))} |"
             f" {sr[k]:.0%} ({int(ep[k])}) | {first if first is not None else '—'}, {_fmt_s(first_wall)} |"
-            f" {plateau:.2f} ({late.size}) |"
+            f" {f'{plateau:.2f}' if late.size else '—'} ({late.size}) |"
         )
     print()
     print(f"| setup | seeds | reached {args.threshold:.0%} | median episode there | plateau mean (range) |")
     print("|---|---|---|---|---|")
     for name, rows in groups.items():
         firsts = [f for _, f, _ in rows if f is not None]
-        plats = np.array([p for _, _, p in rows])
+        plats = np.array([p for _, _, p in rows if math.isfinite(p)])
         med = f"{np.median(firsts):.0f}" if firsts else "—"
+        spread = f"{plats.mean():.2f} ({plats.min():.2f}–{plats.max():.2f})" if plats.size else "—"
         print(
             f"| {name} | {', '.join(str(s) for s, _, _ in rows)} | {len(firsts)} of {len(rows)} | {med} |"
-            f" {np.nanmean(plats):.2f} ({np.nanmin(plats):.2f}–{np.nanmax(plats):.2f}) |"
+            f" {spread} |"
         )
     return 0
 
