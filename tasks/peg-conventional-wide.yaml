@@ -25,6 +25,7 @@ oracle:
 dqn:
   actors: 1                         # assumption: the classic loop, where this baseline was measured (peg.yaml learns from pipelined rounds of 4 since session 10)
   pipeline: false
+  gamma: 0.99                       # assumption: the discount where this task's results were measured (tasks/peg.yaml uses 0.995 since session 10)
 
 deploy:
   safe_action: hold                 # assumption: the watchdog holds the reference (actions here are moves, not matrices)

@@ -45,6 +45,7 @@ initial:
 dqn:
   actors: 1                         # assumption: the classic loop, where this variant was measured (peg.yaml learns from pipelined rounds of 4 since session 10)
   pipeline: false
+  gamma: 0.99                       # assumption: the discount where this task's results were measured (tasks/peg.yaml uses 0.995 since session 10)
 
 oracle:
   # assumption: the privileged oracle picks, from the true hole position, the slide matrix whose deflection

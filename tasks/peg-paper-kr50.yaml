@@ -20,3 +20,4 @@ termination:
 dqn:
   actors: 1                         # assumption: the classic loop (the learner acts at every step), where this task's results and those of every task extending it (gear, smoke, conventional, ...) were measured; peg.yaml learns from pipelined rounds of 4 since session 10
   pipeline: false
+  gamma: 0.99                       # assumption: the discount where this task's results were measured (tasks/peg.yaml uses 0.995 since session 10)

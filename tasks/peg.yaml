@@ -132,7 +132,7 @@ agent:
 dqn:                                # assumption: all of it (DESIGN §5 starting values, then what made the greedy policy stable here)
   hidden: [64, 64]
   learning_rate: 5.0e-4             # DESIGN §5: 1e-3
-  gamma: 0.99
+  gamma: 0.995                      # DESIGN §5: 0.99 (kept by benchmarks/peg/actors4-pipeline.yaml). Three seeds with 0.995: grids 90.0/92.9/92.7 % (0°) and 93.1/97.8/93.3 % (2°) against 85.3/90.4/94.3 and 73.9/87.8/93.1 % with 0.99, every seed's greedy evaluations reaching 90 % (episodes 325-400; with 0.99 two seeds, at 200/225): a success 150 agent steps away is discounted by 0.47 instead of 0.22 (docs/results.md)
   buffer_size: 50000
   batch_size: 64
   target_sync_steps: 1000           # DESIGN §5: 500
@@ -147,7 +147,7 @@ dqn:                                # assumption: all of it (DESIGN §5 starting
   eval_every_episodes: 25           # greedy evaluation on held-out seeds; best.pt is the best of these
   eval_episodes: 20
   actors: 4                         # assumption: episodes per round of actors (train --workers spreads a round over processes; the run is the same for any number); 1 = the classic loop (benchmarks/peg/actors1.yaml), the learner acts at every step
-  pipeline: true                    # assumption: round r+1 is collected with the weights from before round r was learnt, while the learner learns round r, so no core waits for the learner (docs/actors.md). Seeds 1/2/3, 500 episodes, --workers 2: 627/530/561 s, first greedy evaluation >= 90 % after episode -/225/200 (4.6/4.4 min), plateau (mean of the evaluations after episode 250) 0.63/0.83/0.89; actors: 1: -/-/250 and 0.79/0.64/0.91 in 940-1900 s (docs/results.md)
+  pipeline: true                    # assumption: round r+1 is collected with the weights from before round r was learnt, while the learner learns round r, so no core waits for the learner (docs/actors.md). With γ 0.99, seeds 1/2/3, 500 episodes, --workers 2: 627/530/561 s, first greedy evaluation >= 90 % after episode -/225/200 (4.6/4.4 min), plateau (mean of the evaluations after episode 250) 0.63/0.83/0.89; actors: 1: -/-/250 and 0.79/0.64/0.91 in 940-1900 s (docs/results.md)
 
 oracle:                             # assumption: the privileged baseline's thresholds (DESIGN §3 prototype values)
   align_mm: 0.3

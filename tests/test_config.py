@@ -44,29 +44,41 @@ def test_the_3s_variant_is_the_default_but_for_its_episode_length() -> None:
     default = load_task(TASKS / "peg.yaml").model_dump(mode="json")
     old = load_task(TASKS.parent / "benchmarks" / "peg" / "steps150.yaml").model_dump(mode="json")
     assert old["termination"].pop("max_steps") == 150 and default["termination"].pop("max_steps") == 200
-    # and the classic DQN loop, the default's learner until session 10
-    assert (old["dqn"].pop("actors"), old["dqn"].pop("pipeline")) == (1, False)
-    assert (default["dqn"].pop("actors"), default["dqn"].pop("pipeline")) == (4, True)
+    # and the classic DQN loop with γ 0.99, the default's learner until session 10
+    assert (old["dqn"].pop("actors"), old["dqn"].pop("pipeline"), old["dqn"].pop("gamma")) == (1, False, 0.99)
+    assert (default["dqn"].pop("actors"), default["dqn"].pop("pipeline"), default["dqn"].pop("gamma")) == (
+        4,
+        True,
+        0.995,
+    )
     assert old == default
 
 
 def test_the_default_learns_from_pipelined_rounds_and_the_old_loop_stays_reproducible() -> None:
-    """tasks/peg.yaml learns from pipelined rounds of 4 (session 10); benchmarks/peg/actors1.yaml is the
-    session-9 default, benchmarks/peg/actors4-pipeline.yaml (where the measurement was made) the new one;
-    the tasks whose results were measured with the classic loop pin it."""
+    """tasks/peg.yaml learns from pipelined rounds of 4 with γ 0.995 (session 10), which is
+    benchmarks/peg/pipeline-gamma0995.yaml (where it was measured); actors4-pipeline.yaml is it with
+    γ 0.99 and actors1.yaml (session 9's default) the classic loop with γ 0.99; the tasks whose results
+    were measured with the classic loop pin it and γ 0.99."""
     bench = TASKS.parent / "benchmarks" / "peg"
     default = load_task(TASKS / "peg.yaml").model_dump(mode="json")
+    gamma = load_task(bench / "pipeline-gamma0995.yaml").model_dump(mode="json")
     pipe = load_task(bench / "actors4-pipeline.yaml").model_dump(mode="json")
     classic = load_task(bench / "actors1.yaml").model_dump(mode="json")
-    for t in (default, pipe, classic):
+    for t in (default, gamma, pipe, classic):
         t.pop("name")
+    assert gamma == default
+    assert (pipe["dqn"].pop("gamma"), default["dqn"].pop("gamma")) == (0.99, 0.995)
     assert pipe == default
-    assert (classic["dqn"].pop("actors"), classic["dqn"].pop("pipeline")) == (1, False)
+    assert (classic["dqn"].pop("actors"), classic["dqn"].pop("pipeline"), classic["dqn"].pop("gamma")) == (
+        1,
+        False,
+        0.99,
+    )
     assert (default["dqn"].pop("actors"), default["dqn"].pop("pipeline")) == (4, True)
     assert classic == default
     for name in ("peg-paper-kr50", "gear", "peg-smoke", "peg-omni", "peg-conventional-wide"):
         dqn = load_task(TASKS / f"{name}.yaml").dqn
-        assert (dqn.actors, dqn.pipeline) == (1, False), name
+        assert (dqn.actors, dqn.pipeline, dqn.gamma) == (1, False, 0.99), name
 
 
 def test_peg_task_values() -> None:

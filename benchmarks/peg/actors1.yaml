@@ -7,3 +7,4 @@ name: peg-actors1
 dqn:
   actors: 1                         # assumption: the classic loop
   pipeline: false
+  gamma: 0.99                       # assumption: the discount where this task's results were measured (tasks/peg.yaml uses 0.995 since session 10)

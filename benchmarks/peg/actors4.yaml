@@ -6,3 +6,4 @@ name: peg-actors4
 dqn:
   actors: 4                         # assumption: 4 episodes a round (2 per worker on 2 cores), each acting with the weights learnt from the rounds before
   pipeline: false                   # assumption: the learner learns a round after it is collected (no stale weights)
+  gamma: 0.99                       # assumption: the discount where this task's results were measured (tasks/peg.yaml uses 0.995 since session 10)

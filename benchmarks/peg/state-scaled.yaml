@@ -16,3 +16,4 @@ termination:
 dqn:
   actors: 1                         # the classic loop, the default's learner until session 10, where this study was measured
   pipeline: false
+  gamma: 0.99                       # assumption: the discount where this task's results were measured (tasks/peg.yaml uses 0.995 since session 10)
