@@ -18,6 +18,7 @@ another.
 from __future__ import annotations
 
 import argparse
+import json
 import math
 import sys
 from collections import defaultdict
@@ -63,8 +64,8 @@ def main() -> int:
         if not len(ev["episode"]):
             raise SystemExit(f"{run}: no greedy evaluations in train.h5")
         ep, sr, wall = ev["episode"], ev["success_rate"], ev["wall_s"]
-        # the one best.pt holds: the highest success, ties to the higher mean return, then the earlier
-        k = max(range(len(ep)), key=lambda i: (sr[i], ev["mean_return"][i], -i))
+        best = json.loads(log.attrs.get("best") or "null")  # the evaluation best.pt holds, as training chose
+        best_s = f"{best['success_rate']:.0%} ({best['episode']})" if best else "—"
         hit = np.flatnonzero(sr >= args.threshold - 1e-12)
         first = int(ep[hit[0]]) if hit.size else None
         first_wall = float(wall[hit[0]]) if hit.size else math.nan
@@ -75,7 +76,7 @@ def main() -> int:
         groups[name].append((seed, first, plateau))
         print(
             f"| {run.name} | {seed} | {len(log)} | {_fmt_s(float(log.attrs.get('wall_s', math.nan)))} |"
-            f" {sr[k]:.0%} ({int(ep[k])}) | {first if first is not None else '—'}, {_fmt_s(first_wall)} |"
+            f" {best_s} | {first if first is not None else '—'}, {_fmt_s(first_wall)} |"
             f" {f'{plateau:.2f}' if late.size else '—'} ({late.size}) |"
         )
     print()
