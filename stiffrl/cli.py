@@ -517,14 +517,15 @@ def train(
     device: Annotated[str, typer.Option(help="torch device: cpu (default, reproducible) or cuda.")] = "cpu",
     record_steps: Annotated[bool, typer.Option(help="Log every step's action and reward too.")] = False,
     workers: Annotated[
-        int,
+        int | None,
         typer.Option(
             min=1,
             help="Processes for the actors' episodes (a round of the task's dqn.actors) and the greedy "
-            "held-out evaluations; "
+            "held-out evaluations (default: the CPUs this process may use); "
             "with --seeds, runs trained at once. The runs are identical for any number.",
+            show_default=False,
         ),
-    ] = 1,
+    ] = None,
     backend: BackendChoice = BackendChoice(),
 ) -> None:
     """Train the DQN on a task; checkpoints, best greedy policy and an HDF5 log in a run folder."""

@@ -247,3 +247,23 @@ def test_train_seeds_in_parallel_equals_training_them_one_by_one(tmp_path: Path)
     assert np.array_equal(pa.q_values(x), pb.q_values(x))
     p4 = load_policy(runs["4"] / "best.pt")
     assert not np.array_equal(p4.q_values(x), pa.q_values(x))  # another seed, another network
+
+
+@pytest.mark.parametrize(
+    ("args", "expected"), [([], None), (["--workers", "1"], 1), (["--seeds", "1,2"], None)]
+)
+def test_train_workers_default_to_the_cpus(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch, args: list[str], expected: int | None
+) -> None:
+    """`train` without --workers asks for the CPUs (None), as evaluate and the sweeps do."""
+    from stiffrl import cli
+
+    asked: list[int | None] = []
+
+    def make(self: cli.BackendChoice, workers: int | None) -> None:
+        asked.append(workers)
+        raise cli.UsageError("stop here")
+
+    monkeypatch.setattr(cli.BackendChoice, "make", make)
+    _one_error_line(runner.invoke(app, ["train", SMOKE, "--out", str(tmp_path), *args]), "stop here")
+    assert asked == [expected]
