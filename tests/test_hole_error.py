@@ -168,6 +168,48 @@ def test_rollout_runs_at_the_given_hole_error(tmp_path: Path) -> None:
     assert row["hole_error_mm"] == pytest.approx([0.2, -0.1], abs=1e-12)
 
 
+def test_results_record_where_the_tip_ended_from_the_true_hole(tmp_path: Path) -> None:
+    """`end_tip_mm`: the part's tip at the episode's end, from the true hole's top centre — the 1 kHz
+    trace's last sample (the tip from the true hole). A success ends inside the success criterion,
+    the smoke task's short oracle episode on the hole's axis part-way down the bore, K4 beside the
+    hole on the top face."""
+    from stiffrl.io.results import read_results
+
+    def episode(task: str, policy: str, error: tuple[str, str]) -> dict:
+        out = tmp_path / "r.h5"
+        args = [
+            "rollout",
+            task,
+            "--seed",
+            "3",
+            "--out",
+            str(out),
+            "--policy",
+            policy,
+            "--hole-error-mm",
+            *error,
+        ]
+        res = runner.invoke(app, args)
+        assert res.exit_code == 0, res.output
+        (ep,) = read_results(out).episodes
+        assert ep.traces is not None
+        assert ep.summary["end_tip_mm"] == pytest.approx(ep.traces["part_tip_pos"][-1] * 1e3, abs=1e-9)
+        return ep.summary
+
+    term = load_task(TASKS / "peg.yaml").termination
+    row = episode(str(TASKS / "peg.yaml"), "oracle", ("0", "0"))
+    x, y, z = row["end_tip_mm"]
+    assert row["success"] and math.hypot(x, y) <= term.success_lateral_mm and z <= -term.success_depth_mm
+    smoke = load_task(SMOKE).termination
+    row = episode(SMOKE, "oracle", ("0.1", "-0.1"))  # 1.2 s: not yet at the success depth
+    x, y, z = row["end_tip_mm"]
+    assert row["failure_reason"] == "timeout"
+    assert math.hypot(x, y) < 0.1 and -smoke.success_depth_mm < z < -1.0
+    row = episode(SMOKE, "fixed:K4", ("3", "0"))  # no slide toward a hole 3.3 mm away: the top face
+    x, y, z = row["end_tip_mm"]
+    assert row["failure_reason"] == "timeout" and math.hypot(x, y) > 2.0 and abs(z) < 0.01
+
+
 @pytest.mark.parametrize(
     ("extra", "needles"),
     [
@@ -320,3 +362,23 @@ def test_a_policy_runs_only_on_a_task_with_its_training_state_scales(tmp_path: P
     )
     _one_error_line(res, "state.force_scale_N", "'peg'")
     assert not (tmp_path / "e.h5").exists()
+
+
+def test_sweep_failures_tells_where_a_cells_failures_stopped(tmp_path: Path) -> None:
+    """benchmarks/sweep_failures.py: K4 alone 3.3 mm beside the hole stops on the top face."""
+    import subprocess
+    import sys
+
+    out = tmp_path / "g.h5"
+    args = ["sweep-offsets", SMOKE, "--policy", "fixed:K4", "--vary", "hole", "--x-mm", "3", "--y-mm", "0",
+            "--episodes-per-cell", "1", "--seed", "2", "--workers", "1", "--out", str(out)]  # fmt: skip
+    res = runner.invoke(app, args)
+    assert res.exit_code == 0, res.output
+    script = str(ROOT / "benchmarks" / "sweep_failures.py")
+    done = subprocess.run([sys.executable, script, str(out)], capture_output=True, text=True, check=True)
+    (row,) = [ln for ln in done.stdout.splitlines() if ln.startswith("| (")]
+    cells = [c.strip() for c in row.strip("|").split("|")]
+    assert cells[:3] == ["(3, 0)", "0/1", "timeout 1"]
+    assert float(cells[3].removesuffix(" mm")) > 2.0 and cells[5] == "1 / 0 / 0"
+    bad = subprocess.run([sys.executable, script, str(tmp_path / "none.h5")], capture_output=True, text=True)
+    assert bad.returncode == 2 and len(bad.stderr.strip().splitlines()) == 1

@@ -6,6 +6,7 @@ import json
 from pathlib import Path
 
 import h5py
+import numpy as np
 import pytest
 from typer.testing import CliRunner
 
@@ -27,6 +28,7 @@ def test_unreachable_start_ends_the_episode_with_a_reason_and_keeps_the_file(tmp
     assert "beyond the arm's reach" in data["results"][0]["detail"]
     summary = read_summary(out)
     assert list(summary["failure_reason"]) == ["unreachable"]
+    assert np.isnan(summary["end_tip_mm"]).all()  # no part was placed: nowhere to end
     assert (out.stat().st_mode & 0o044) == 0o044  # readable by others, not mkstemp's 0600
 
 

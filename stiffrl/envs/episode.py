@@ -244,6 +244,9 @@ class Episode:
         self.trace: Trace | None = None
         self.summary = EpisodeSummary()
         self.done = True
+        #: the part is in the scene for this episode (False before the first one and after an
+        #: unreachable start pose)
+        self.part_placed = False
 
     # ------------------------------------------------------------------ episode start
     def begin(self, options: EpisodeOptions) -> None:
@@ -257,6 +260,7 @@ class Episode:
         if self._substeps is not None:
             self.summary.substep_ticks = 0
         self.done = False
+        self.part_placed = False
         self.t = 0.0
         self.tick = 0
         self.traj_tick = 0  # the reference's clock (ticks): the episode's unless the force guard holds it
@@ -289,6 +293,7 @@ class Episode:
             self._finish("unreachable", detail=f"start pose: {exc}")
             return
         self.cell.reset(q0, hole_top=hole, mesh_error_rad=options.mesh_error_rad)
+        self.part_placed = True
         if self.insert_depth_m is not None:
             self.summary.mesh_error_deg = math.degrees(options.mesh_error_rad)
 

@@ -181,6 +181,9 @@ def run_episode(
         summary["offset_mm"] = [v * 1e3 for v in opts.offset_m]
         summary["hole_error_mm"] = [v * 1e3 for v in opts.hole_error_m]
         summary["tilt_deg"] = math.degrees(opts.tilt_rad)
+    if summary.get("failure_reason") != "error" and env.episode.part_placed:
+        # where the part's tip ended, from the true hole's top centre: where a failure stopped
+        summary["end_tip_mm"] = [v * 1e3 for v in env.episode.privileged()["part_tip_rel_hole"].tolist()]
     summary["episode_seed"] = job.seed
     summary["index"] = job.index
     summary["return"] = ret

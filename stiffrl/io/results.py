@@ -12,7 +12,9 @@ Layout, schema version 1 (documented in the README, "Results files")::
                                where undefined), peak_force_N, peak_torque_Nm, peak_contact_force_N,
                                max_penetration_m, max_penetration_geometric_m (NaN: not
                                checked), switches, offset_mm (n, 2), hole_error_mm (n, 2),
-                               tilt_deg, episode_seed
+                               end_tip_mm (n, 3: where the part's tip ended, from the true
+                               hole's top centre; NaN for an episode that raised, absent from
+                               files written before it), tilt_deg, episode_seed
     /episodes/<i:06d>/actions  (steps,) int16 — the stiffness index chosen at each agent step
     /episodes/<i:06d>/traces/<channel>   1 kHz traces (optional), units in each dataset's "units"
                                attr: t [s], tip_pos [m], part_tip_pos [m], x_traj [m], x_adm [m, rad],
@@ -146,6 +148,9 @@ def _summary_columns(episodes: list[EpisodeRecord]) -> dict[str, np.ndarray]:
         "hole_error_mm": np.array(
             [r.get("hole_error_mm", (np.nan, np.nan)) for r in rows], dtype=float
         ).reshape(-1, 2),
+        "end_tip_mm": np.array(
+            [r.get("end_tip_mm") or (np.nan, np.nan, np.nan) for r in rows], dtype=float
+        ).reshape(-1, 3),
     }
     for name in SUMMARY_FLOAT_FIELDS:
         cols[name] = np.array([_nan(r.get(name)) for r in rows], dtype=float)
