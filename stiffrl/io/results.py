@@ -13,8 +13,9 @@ Layout, schema version 1 (documented in the README, "Results files")::
                                max_penetration_m, max_penetration_geometric_m (NaN: not
                                checked), switches, offset_mm (n, 2), hole_error_mm (n, 2),
                                end_tip_mm (n, 3: where the part's tip ended, from the true
-                               hole's top centre; NaN for an episode that raised, absent from
-                               files written before it), tilt_deg, episode_seed
+                               hole's top centre; NaN for an episode that raised or never
+                               placed the part, absent from files written before it),
+                               tilt_deg, episode_seed
     /episodes/<i:06d>/actions  (steps,) int16 — the stiffness index chosen at each agent step
     /episodes/<i:06d>/traces/<channel>   1 kHz traces (optional), units in each dataset's "units"
                                attr: t [s], tip_pos [m], part_tip_pos [m], x_traj [m], x_adm [m, rad],
