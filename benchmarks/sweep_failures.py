@@ -30,23 +30,26 @@ TOP_FACE_MM = 0.05  # |z| below this: the tip ended on the block's top face
 
 def failure_rows(sweep: Sweep, below: float) -> list[dict]:
     """One dict per cell whose success rate is below ``below``: the cell and its failures' ends."""
-    cells: dict[tuple[int, int], list[dict]] = {}
+    grid = sweep.grids()  # the per-cell counts the sweep file's /grid holds
+    failed_in: dict[tuple[int, int], list[dict]] = {}
     for ep in sweep.episodes:
-        cells.setdefault((int(ep.summary["cell_ix"]), int(ep.summary["cell_iy"])), []).append(ep.summary)
+        if not ep.summary["success"]:
+            failed_in.setdefault((int(ep.summary["cell_iy"]), int(ep.summary["cell_ix"])), []).append(
+                ep.summary
+            )
     out = []
-    for (ix, iy), rows in sorted(cells.items(), key=lambda kv: (-kv[0][1], kv[0][0])):
-        ok = sum(bool(r["success"]) for r in rows)
-        if ok / len(rows) >= below:
-            continue
-        failed = [r for r in rows if not r["success"]]
+    for iy, ix in sorted(
+        zip(*np.nonzero(grid["success_rate"] < below), strict=True), key=lambda c: (-c[0], c[1])
+    ):
+        failed = failed_in.get((int(iy), int(ix)), [])
         ends = np.array([r.get("end_tip_mm", (np.nan,) * 3) for r in failed], dtype=float).reshape(-1, 3)
         z = ends[:, 2]
         out.append(
             {
                 "x_mm": float(sweep.x_mm[ix]),
                 "y_mm": float(sweep.y_mm[iy]),
-                "successes": ok,
-                "episodes": len(rows),
+                "successes": int(grid["successes"][iy, ix]),
+                "episodes": int(grid["episodes"][iy, ix]),
                 "reasons": Counter(str(r["failure_reason"]) for r in failed),
                 "axis_mm": float(np.nanmedian(np.hypot(ends[:, 0], ends[:, 1]))) if len(ends) else math.nan,
                 "end_mm": np.nanmedian(ends, axis=0) if len(ends) else np.full(3, np.nan),
