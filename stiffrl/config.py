@@ -688,6 +688,13 @@ class RewardConfig(_Model):
     newton by which its peak 10 ms-mean contact force exceeded ``force_soft_limit_N``; with
     ``force_cost_at: end`` in its last reward, with ``peak`` in the steps that raise the peak (each
     pays for the newtons it adds: the same total, where the force is caused).
+
+    ``shaping_per_mm`` (not the paper's; default 0, off): potential-based shaping (Ng, Harada & Russell
+    1999) with Φ(s) = −``shaping_per_mm`` × the part tip's lateral distance from the *true* hole axis
+    (mm), Φ = 0 once the episode has ended: each step also earns γ·Φ(s') − Φ(s), γ the task's
+    ``dqn.gamma``. Privileged (the hole error) but only in the reward, never in the observation; an
+    episode's shaped return is its unshaped return + γ^T·0 − Φ(s₀), a constant of the start, so the
+    ranking of *any* policies — the observation-based ones included — is unchanged.
     """
 
     horizon_K: int = Field(500, ge=1)
@@ -696,6 +703,7 @@ class RewardConfig(_Model):
     force_cost_per_N: FiniteFloat = Field(0.0, ge=0.0)
     force_soft_limit_N: PositiveFloat = 10.0
     force_cost_at: Literal["end", "peak"] = "end"
+    shaping_per_mm: FiniteFloat = Field(0.0, ge=0.0)
 
 
 class TerminationConfig(_Model):

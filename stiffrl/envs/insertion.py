@@ -52,7 +52,8 @@ class InsertionEnv(gym.Env[np.ndarray, np.int64]):
     (a supporting surface gives +f_z), tared after settling.
 
     **Reward** (``reward`` section): ``1 − t/K`` on success (t = steps taken), ``failure`` (−1) on any
-    failure, ``step_cost`` (default 0) otherwise.
+    failure, ``step_cost`` (default 0) otherwise; with ``reward.shaping_per_mm`` each step adds
+    γ·Φ(s') − Φ(s), Φ = −scale × the tip's lateral distance from the true hole axis (0 at the end).
 
     **Termination**: success — the true tip ``success_depth_mm`` below the true hole top and within
     ``success_lateral_mm`` of its axis (inside the hole); failure — the 10 ms-mean F/T force or
@@ -115,6 +116,7 @@ class InsertionEnv(gym.Env[np.ndarray, np.int64]):
         self.camera = camera or CameraSpec()
         self.metadata = {**self.metadata, "render_fps": 1000.0 / self.task.agent.period_ms}
         self._obs = np.zeros(8, dtype=np.float32)
+        self._phi = 0.0  # reward.shaping_per_mm: the potential of the present state
 
     # -------------------------------------------------------------------------------- gym API
     def reset(
@@ -122,6 +124,7 @@ class InsertionEnv(gym.Env[np.ndarray, np.int64]):
     ) -> tuple[np.ndarray, dict[str, Any]]:
         super().reset(seed=seed)
         self.episode.begin(self.draw_options(options or {}))
+        self._phi = self._potential()
         return self._observation(), self._info()
 
     def step(self, action: Any) -> tuple[np.ndarray, float, bool, bool, dict[str, Any]]:
@@ -132,6 +135,10 @@ class InsertionEnv(gym.Env[np.ndarray, np.int64]):
         summary = self.episode.run(a)
         done = self.episode.done
         reward = step_reward(self.task.reward, summary, done, prev_peak)
+        if self.task.reward.shaping_per_mm:
+            phi = self._potential()
+            reward += self.task.dqn.gamma * phi - self._phi
+            self._phi = phi
         return self._observation(), reward, done, False, self._info()
 
     def render(self) -> np.ndarray | None:
@@ -147,6 +154,16 @@ class InsertionEnv(gym.Env[np.ndarray, np.int64]):
         self.episode.close()
 
     # ------------------------------------------------------------------------------- helpers
+    def _potential(self) -> float:
+        """``reward.shaping_per_mm``'s Φ: −scale × the tip's lateral distance (mm) from the true hole
+        axis; 0 without shaping, once the episode has ended, or without a part (unreachable start)."""
+        scale = self.task.reward.shaping_per_mm
+        ep = self.episode
+        if not scale or ep.done or not ep.part_placed:
+            return 0.0
+        rel = ep.privileged()["part_tip_rel_hole"]
+        return -scale * 1e3 * math.hypot(float(rel[0]), float(rel[1]))
+
     def _observation(self) -> np.ndarray:
         bound = self.task.state.bound
         return np.clip(self.episode.observation(self._obs), -bound, bound).astype(np.float32, copy=False)

@@ -155,6 +155,45 @@ def test_env_pays_the_force_cost_at_the_peak() -> None:
     assert sum(1 for r in rewards if r < task.reward.step_cost - 1e-12) >= 2  # paid over several steps
 
 
+def test_shaping_changes_the_discounted_return_by_a_constant_of_the_start() -> None:
+    """``reward.shaping_per_mm``: the same actions in a shaped and an unshaped env give the same
+    trajectory, and the discounted returns differ by exactly −Φ(s₀) = scale × the start's lateral
+    distance from the true hole axis — policy-invariant (Ng et al. 1999); the per-step terms are the
+    potential's differences, so a step toward the hole earns and one away pays."""
+    base = with_overrides(load_task("peg"), {"termination.max_steps": 40})
+    shaped = with_overrides(base, {"reward.shaping_per_mm": 0.05})
+    gamma = shaped.dqn.gamma
+    envs = [InsertionEnv(base, diagnostics=False), InsertionEnv(shaped, diagnostics=False)]
+    returns, dist0, dists = [0.0, 0.0], 0.0, []
+    for i, e in enumerate(envs):
+        _, info = e.reset(seed=11, options={"hole_error_mm": (2.0, -1.5)})
+        rel = info["part_tip_rel_hole_m"]
+        dist0 = math.hypot(rel[0], rel[1]) * 1e3
+        done, k, rewards = False, 0, []
+        while not done:
+            _, r, done, _, info = e.step(shaped.action_names.index("K1") if k < 25 else 0)
+            returns[i] += gamma**k * r
+            rewards.append(r)
+            if i == 0:
+                rel = info["part_tip_rel_hole_m"]
+                dists.append(math.hypot(rel[0], rel[1]) * 1e3)
+            k += 1
+        e.close()
+        if i == 0:
+            plain = rewards
+    assert envs[0].episode.summary == envs[1].episode.summary  # shaping never touches the physics
+    assert returns[1] - returns[0] == pytest.approx(0.05 * dist0, abs=1e-9)
+    assert 0.05 * dist0 > 0.1  # the start is mm from the hole: the constant is not negligible
+    # the step terms: γΦ(s') − Φ(s) with Φ = −0.05 d, and Φ = 0 after the last step
+    prev = dist0
+    for k, r in enumerate(rewards[:-1]):
+        assert r - plain[k] == pytest.approx(-0.05 * (gamma * dists[k] - prev), abs=1e-9)
+        prev = dists[k]
+    assert rewards[-1] - plain[-1] == pytest.approx(0.05 * prev, abs=1e-9)
+    with pytest.raises(ValueError):
+        RewardConfig(shaping_per_mm=-0.01)
+
+
 def test_bad_reset_option_and_action_are_refused(env: InsertionEnv) -> None:
     with pytest.raises(ValueError, match="unknown reset option"):
         env.reset(seed=0, options={"offsett_mm": (0, 0)})
