@@ -786,6 +786,18 @@ class DQNConfig(_Model):
         ),
     )
 
+    demo_every: int = Field(
+        0,
+        ge=0,
+        description=(
+            "not the paper's: every N-th training episode (indices N−1, 2N−1, …) is acted by the "
+            "privileged oracle instead of ε-greedily — a demonstration whose transitions the learner "
+            "takes like any other (its observations are the same 8 numbers; the oracle's knowledge of "
+            "the true hole is in its actions only). Counted in the run's episodes; 0: off. Needs "
+            "actors ≥ 2"
+        ),
+    )
+
     @model_validator(mode="after")
     def _pipeline_needs_rounds(self) -> DQNConfig:
         if self.pipeline and self.actors < 2:
@@ -793,7 +805,13 @@ class DQNConfig(_Model):
                 "pipeline: true needs actors ≥ 2 (actors: 1 is the classic loop, which acts with the "
                 "latest weights at every step)"
             )
+        if self.demo_every and self.actors < 2:
+            raise ValueError("demo_every needs actors ≥ 2 (the demonstrations are actor episodes)")
         return self
+
+    def is_demo(self, index: int) -> bool:
+        """Is training episode ``index`` (0-based) a demonstration (``demo_every``)?"""
+        return bool(self.demo_every) and (index + 1) % self.demo_every == 0
 
 
 class OracleRoles(_Model):

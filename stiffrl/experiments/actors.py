@@ -48,6 +48,7 @@ class ActorJob:
         reset_seed: its env reset seed.
         epsilon: its exploration rate.
         policy: the round's network, as a policy file's bytes.
+        demo: acted by the task's oracle instead (``dqn.demo_every``); ε and the network unused.
     """
 
     seed: int
@@ -55,6 +56,7 @@ class ActorJob:
     reset_seed: int
     epsilon: float
     policy: bytes
+    demo: bool = False
 
 
 @dataclass
@@ -88,6 +90,15 @@ class _Greedy:
     def __init__(self) -> None:
         self._key: str | None = None
         self._policy: Any = None
+        self._oracle: Any = None
+
+    def oracle(self, task: Any) -> Any:
+        """The task's oracle (``dqn.demo_every``'s demonstrator), built once."""
+        if self._oracle is None:
+            from stiffrl.agents.baselines import make_baseline
+
+            self._oracle = make_baseline(task, "oracle")
+        return self._oracle
 
     def q_values(self, policy: bytes) -> Callable[[np.ndarray], np.ndarray]:
         key = hashlib.sha256(policy).hexdigest()
@@ -100,22 +111,29 @@ class _Greedy:
 
 
 def run_actor_episode(env: Any, greedy: _Greedy, job: ActorJob) -> ActorEpisode:
-    """Run one training episode: uniform random with probability ε, else argmax Q of the round."""
+    """Run one training episode: uniform random with probability ε, else argmax Q of the round; a
+    demonstration (``job.demo``) is acted by the task's oracle from the env's privileged info."""
     t_ep = time.perf_counter()
-    q_values = greedy.q_values(job.policy)
+    q_values = None if job.demo else greedy.q_values(job.policy)
     rng = actor_rng(job.seed, job.index)
     n_actions = int(env.action_space.n)
     t0 = time.perf_counter()
     obs, info = env.reset(seed=job.reset_seed)
     env_s = time.perf_counter() - t0
+    demo = greedy.oracle(env.task) if job.demo else None
+    if demo is not None:
+        demo.reset(rng)
     observations = [np.asarray(obs, dtype=np.float32)]
     actions: list[int] = []
     rewards: list[float] = []
     terminated: list[bool] = []
     while True:
-        if rng.random() < job.epsilon:
+        if demo is not None:
+            a = int(demo.act(obs, info))
+        elif rng.random() < job.epsilon:
             a = int(rng.integers(n_actions))
         else:
+            assert q_values is not None
             a = int(np.argmax(q_values(obs)))
         t0 = time.perf_counter()
         obs, r, term, trunc, info = env.step(a)

@@ -428,7 +428,12 @@ def _round_jobs(agent: DQNAgent, run: _Run, seed: int, start: int, weights: byte
     cfg = run.cfg
     n, ahead = _round_size(run, start), start - run.done
     eps = epsilons(agent.epsilon, cfg.epsilon_decay, cfg.epsilon_min, ahead + n)[ahead:]
-    return [ActorJob(seed, start + j, train_episode_seed(seed, start + j), eps[j], weights) for j in range(n)]
+    return [
+        ActorJob(
+            seed, start + j, train_episode_seed(seed, start + j), eps[j], weights, cfg.is_demo(start + j)
+        )
+        for j in range(n)
+    ]
 
 
 def _train_round(
@@ -544,6 +549,8 @@ def _learn_episode_steps(
     clock.learn += time.perf_counter() - t0
     clock.env += ep.env_s
     success, t_exec, extra = _outcome(ep.info, episode_info)
+    if agent.cfg.demo_every:  # which episodes the oracle acted (dqn.demo_every)
+        extra = {**extra, "demo": float(agent.cfg.is_demo(ep.index))}
     row = {
         "episode": ep.index + 1,
         "return": float(np.sum(ep.rewards)),

@@ -295,3 +295,49 @@ def test_train_with_the_pipeline_gives_the_same_run_folder_on_1_and_2_processes(
     _assert_same_run(*runs)
     _assert_same_actor_weights(*runs)
     assert read_trainlog(runs[0] / "train.h5").evals()["episode"].tolist() == [3, 5]
+
+
+# ------------------------------------------------------------------------------ demonstrations
+def test_demo_every_marks_episodes_and_needs_actors() -> None:
+    cfg = TINY.model_copy(update={"actors": 2, "demo_every": 3})
+    assert [i for i in range(10) if cfg.is_demo(i)] == [2, 5, 8]
+    assert not any(TINY.is_demo(i) for i in range(10))  # 0: off
+    with pytest.raises(ValueError, match="demo_every needs actors"):
+        type(TINY).model_validate({**TINY.model_dump(), "actors": 1, "demo_every": 2})
+
+
+class _NoNetwork(_Greedy):
+    def q_values(self, policy: bytes) -> Any:
+        raise AssertionError("a demonstration read the round's network")
+
+
+@pytest.mark.slow
+def test_a_demonstration_is_the_oracles_episode_and_the_run_is_the_same_on_1_and_2_processes(
+    tmp_path: Path,
+) -> None:
+    """dqn.demo_every: a demonstration episode takes exactly the oracle's actions from its reset seed
+    (whatever the round's network and ε), and `stiffrl train` with demonstrations gives identical run
+    folders on 1 and 2 worker processes, its log marking which episodes the oracle acted."""
+    from stiffrl.agents.baselines import make_baseline
+    from stiffrl.config import load_task
+    from stiffrl.envs.insertion import InsertionEnv
+    from stiffrl.experiments.rollout import EpisodeJob, run_episode
+
+    task = load_task(ROOT / "tasks" / "peg-smoke.yaml")
+    env = InsertionEnv(task, diagnostics=False)
+    random_net = np.random.default_rng(0).bytes(8)  # not a policy file: a demo must not load it
+    oracle = run_episode(env, make_baseline(task, "oracle"), EpisodeJob(0, 1234), record=False)
+    demo = run_actor_episode(env, _NoNetwork(), ActorJob(3, 5, 1234, 1.0, random_net, demo=True))
+    env.close()
+    assert demo.actions.tolist() == oracle.actions.tolist()
+    assert bool(demo.info["success"]) == bool(oracle.summary["success"])
+
+    yaml = tmp_path / "peg-smoke-demos.yaml"
+    yaml.write_text(
+        f"extends: {ROOT / 'tasks' / 'peg-smoke.yaml'}\nname: peg-smoke-demos\n"
+        "dqn:\n  actors: 2\n  pipeline: true\n  eval_every_episodes: 3\n  demo_every: 2\n"
+    )
+    runs = _train_on_1_and_2_workers(yaml, 4, tmp_path)
+    _assert_same_run(*runs)
+    eps = read_trainlog(runs[0] / "train.h5").episodes()
+    assert eps["demo"].tolist() == [0.0, 1.0, 0.0, 1.0]

@@ -1,0 +1,9 @@
+# tasks/peg.yaml with demonstrations (not the paper's): every 5th training episode is acted by the
+# privileged oracle (it knows the true hole; the learner still sees only the paper's 8 numbers and
+# takes the oracle's transitions like its own). Issue 15: the greedy search's misses are the
+# corners of the hole-error grid, which ε-greedy exploration reaches with a success too rarely to
+# learn them; the oracle inserts every cell. 100 of the 500 episodes are demonstrations.
+extends: ../../tasks/peg.yaml
+name: peg-demos
+dqn:
+  demo_every: 5                     # assumption: the variant's one change (20 % demonstrations)
