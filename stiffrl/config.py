@@ -87,6 +87,15 @@ class PegInHoleGeometry(_Model):
         ),
     )
     peg_hull_vertices: int = Field(192, ge=24, le=1024)
+    peg_chamfer_vertices: int = Field(
+        96,
+        ge=8,
+        le=1024,
+        description=(
+            "vertices per ring of the compound peg's chamfer hull (its tip face and its top circle); "
+            "the polygon's flats lie r(1 − cos(π/n)) inside the circle (96: 2.7 µm at r = 5 mm)"
+        ),
+    )
     hole_edge_chamfer_mm: NonNegFloat = 0.0
     hole_depth_mm: PositiveFloat = 20.0
     hole_wall_mm: PositiveFloat = 12.0

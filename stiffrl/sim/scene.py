@@ -135,13 +135,14 @@ def build_peg(
     collision_margin_m: float | None = None,
     collision: str = "compound",
     hull_vertices: int = 192,
+    chamfer_vertices: int = FRUSTUM_VERTICES_PER_RING,
 ) -> int:
     """Create the peg as a free base body (a base, so that its collision margin can be set).
 
     The collision shape is a ``GEOM_CYLINDER`` (exact round section; a 64-gon hull is 12 µm narrower
     across flats than across corners), plus, with a chamfer, a convex-hull frustum with
-    :data:`FRUSTUM_VERTICES_PER_RING` vertices per ring and SAT features (without SAT, frustum
-    contacts were missed). The body's pybullet frame is its centre of mass; the peg frame (tip, see
+    ``chamfer_vertices`` (default :data:`FRUSTUM_VERTICES_PER_RING`) vertices per ring and SAT
+    features (without SAT, frustum contacts were missed). The body's pybullet frame is its centre of mass; the peg frame (tip, see
     the module docstring) is ``PegGeometry(...).com_from_tip_m`` below it along the axis.
 
     Args:
@@ -162,6 +163,7 @@ def build_peg(
             circle's area). The compound's two internal caps meet where the chamfer ends; a bore rim
             reaching that circle is answered with a cap's axial normal (README "Penetration").
         hull_vertices: vertices per ring of the ``"hull"`` peg.
+        chamfer_vertices: vertices per ring of the ``"compound"`` peg's chamfer hull.
 
     Returns:
         The pybullet body id.
@@ -187,7 +189,7 @@ def build_peg(
             )
         elif c > 0.0:
             obj = frustum_obj(
-                (r - c) * scale, r * scale, -s_com * scale, (c - s_com) * scale, FRUSTUM_VERTICES_PER_RING
+                (r - c) * scale, r * scale, -s_com * scale, (c - s_com) * scale, chamfer_vertices
             )
             mesh = write_unique(Path(tmp), "frustum", ".obj", obj)
             shape = p.createCollisionShapeArray(

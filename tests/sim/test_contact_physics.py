@@ -272,6 +272,30 @@ def test_peg_mass_properties(chamfer_m):
         assert geometry.inertia_diagonal_kg_m2(m) == pytest.approx((i_xx, i_xx, i_zz), rel=1e-7)
 
 
+@pytest.mark.parametrize("n", [32, 96])
+def test_chamfer_vertices_set_the_tip_polygon(world, n):
+    """``build_peg(chamfer_vertices=n)``: a probe beside the tip face's edge, level with it, is farther
+    from the chamfer hull across a flat (angle π/n) than at a vertex (angle 0) by the polygon's
+    sagitta r_tip (1 − cos(π/n)) seen along the 45° flank's normal (× cos 45°)."""
+    client, settings = world
+    units = settings.units
+    r_tip = 5 * MM - 0.5 * MM
+    peg = build_peg(client, units, 10 * MM, 40 * MM, 0.5 * MM, 0.1, 1.0, (0, 0, 0), chamfer_vertices=n)
+    probe_shape = p.createCollisionShape(
+        p.GEOM_SPHERE, radius=0.01 * MM * units.length, physicsClientId=client
+    )
+    probe = p.createMultiBody(0.0, probe_shape, physicsClientId=client)
+    dist = []
+    for angle in (0.0, math.pi / n):
+        d = r_tip + 0.1 * MM
+        pos = [d * math.cos(angle) * units.length, d * math.sin(angle) * units.length, 0.0]
+        p.resetBasePositionAndOrientation(probe, pos, [0, 0, 0, 1], physicsClientId=client)
+        pts = p.getClosestPoints(peg, probe, 1.0 * units.length, physicsClientId=client)
+        dist.append(min(pt[8] for pt in pts) / units.length)
+    sagitta = r_tip * (1 - math.cos(math.pi / n))
+    assert dist[1] - dist[0] == pytest.approx(sagitta * math.cos(math.pi / 4), rel=0.1, abs=0.2 * UM)
+
+
 @pytest.mark.parametrize("n_sides", [16, 32])
 def test_bore_faces_sit_at_the_inscribed_radius(n_sides):
     # Default (millimetre) world. In metres with margin 0 the same query reads 21–22 µm for 15 µm:

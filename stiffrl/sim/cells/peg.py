@@ -107,6 +107,7 @@ class PegCell(AssemblyCell):
             collision_margin_m=s.collision_margin_m,
             collision=geo.peg_collision,
             hull_vertices=geo.peg_hull_vertices,
+            chamfer_vertices=geo.peg_chamfer_vertices,
         )
         # Bullet multiplies the two bodies' friction coefficients: the hole carries μ, the peg 1.
         p.changeDynamics(self.part, -1, lateralFriction=1.0, physicsClientId=c)

@@ -1,0 +1,7 @@
+# tasks/peg.yaml with a 48-gon chamfer hull instead of 96 (issue 16 part 2: the hull's GJK support
+# loops over its vertices in every contact query on the top face). Flats r(1 − cos(π/48)) inside the
+# circle; the cylinder primitive above the chamfer is exact either way.
+extends: ../../tasks/peg.yaml
+name: peg-chamfer48
+geometry:
+  peg_chamfer_vertices: 48          # assumption under test (default 96)
