@@ -142,8 +142,9 @@ def build_peg(
     The collision shape is a ``GEOM_CYLINDER`` (exact round section; a 64-gon hull is 12 µm narrower
     across flats than across corners), plus, with a chamfer, a convex-hull frustum with
     ``chamfer_vertices`` (default :data:`FRUSTUM_VERTICES_PER_RING`) vertices per ring and SAT
-    features (without SAT, frustum contacts were missed). The body's pybullet frame is its centre of mass; the peg frame (tip, see
-    the module docstring) is ``PegGeometry(...).com_from_tip_m`` below it along the axis.
+    features (without SAT, frustum contacts were missed). The body's pybullet frame is its centre of
+    mass; the peg frame (tip, see the module docstring) is ``PegGeometry(...).com_from_tip_m`` below
+    it along the axis.
 
     Args:
         client: pybullet client id.
