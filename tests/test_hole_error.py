@@ -382,3 +382,56 @@ def test_sweep_failures_tells_where_a_cells_failures_stopped(tmp_path: Path) -> 
     assert float(cells[3].removesuffix(" mm")) > 2.0 and cells[5] == "1 / 0 / 0"
     bad = subprocess.run([sys.executable, script, str(tmp_path / "none.h5")], capture_output=True, text=True)
     assert bad.returncode == 2 and len(bad.stderr.strip().splitlines()) == 1
+
+
+def test_ensemble_grid_of_one_policy_is_its_sweep(tmp_path: Path) -> None:
+    """benchmarks/ensemble_grid.py runs sweep-offsets' episodes: one policy file's successes per
+    cell are the sweep's, the same file twice (the mean of equal Q-values) changes nothing, and a
+    missing policy file is one line and exit code 2 (tasks/peg.yaml: start (−3, +3) mm from the
+    believed hole, hole errors (−3, 3) and (0, 3) mm, each ±0.25)."""
+    PEG = str(TASKS / "peg.yaml")
+    import subprocess
+    import sys
+
+    import torch
+
+    from stiffrl.agents.dqn import DQNAgent, save_policy
+    from stiffrl.config import DQNConfig
+    from stiffrl.io.results import read_sweep
+
+    agent = DQNAgent(8, 4, DQNConfig(hidden=[8]), 5)
+    with torch.no_grad():
+        list(agent.q.parameters())[-1][3] += 100.0  # the output bias: K4 wins whatever the state
+    pol = tmp_path / "p.pt"
+    save_policy(pol, agent, {})
+    grid = [
+        "--x-mm=-3:0:3",
+        "--y-mm=3:3:1",
+        "--episodes-per-cell",
+        "1",
+        "--cell-jitter-mm",
+        "0.25",
+        "--seed",
+        "4",
+        "--tilt-deg",
+        "0",
+    ]
+    out = tmp_path / "s.h5"
+    res = runner.invoke(app, ["sweep-offsets", PEG, "--policy", str(pol), "--vary", "hole", *grid,
+                              "--workers", "1", "--out", str(out)])  # fmt: skip
+    assert res.exit_code == 0, res.output
+    want = read_sweep(out).grids()
+    script = str(ROOT / "benchmarks" / "ensemble_grid.py")
+    outputs = []
+    for files in ([str(pol)], [str(pol), str(pol)]):
+        done = subprocess.run([sys.executable, script, PEG, *files, *grid, "--workers", "1"],
+                              capture_output=True, text=True, check=True)  # fmt: skip
+        outputs.append(done.stdout.splitlines()[1:])
+    assert outputs[0] == outputs[1]
+    row = outputs[0][-1].split()
+    # K4 inserts a hole under the start, not one 4.2 mm away: both outcomes are compared
+    assert [int(c.split("/")[0]) for c in row[1:]] == want["successes"][0].tolist() == [1, 0]
+    bad = subprocess.run(
+        [sys.executable, script, SMOKE, str(tmp_path / "none.pt")], capture_output=True, text=True
+    )
+    assert bad.returncode == 2 and len(bad.stderr.strip().splitlines()) == 1
