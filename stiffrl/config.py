@@ -251,6 +251,13 @@ class SubstepZonesConfig(_Model):
     """
 
     mouth: MouthZone | None = None
+    approach: MouthZone | None = Field(
+        None,
+        description=(
+            "a second mouth zone with its own band and count, usually wider and coarser: a tick in "
+            "both takes the larger count (e.g. 10 sub-steps within 0.6 mm of the rim, 3 out to 2 mm)"
+        ),
+    )
     chamfer_end: ChamferEndZone | None = None
     touchdown: TouchdownZone | None = None
     lookahead_ticks: int = Field(

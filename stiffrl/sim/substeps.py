@@ -15,7 +15,7 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
-from stiffrl.config import SubstepZonesConfig
+from stiffrl.config import MouthZone, SubstepZonesConfig
 
 
 @dataclass(frozen=True)
@@ -30,6 +30,7 @@ class SubstepSchedule:
         mouth: ``(substeps, band_m, above_m, below_m)`` or ``None`` (:class:`~stiffrl.config.MouthZone`).
         chamfer_end: ``(substeps, above_m, below_m)`` or ``None`` (:class:`~stiffrl.config.ChamferEndZone`).
         touchdown: ``(substeps, height_m)`` or ``None`` (:class:`~stiffrl.config.TouchdownZone`).
+        approach: a second mouth zone, like ``mouth`` (``SubstepZonesConfig.approach``).
     """
 
     peg_radius_m: float
@@ -38,6 +39,7 @@ class SubstepSchedule:
     mouth: tuple[int, float, float, float] | None
     chamfer_end: tuple[int, float, float] | None
     touchdown: tuple[int, float] | None = None
+    approach: tuple[int, float, float, float] | None = None
 
     @classmethod
     def from_config(
@@ -45,14 +47,19 @@ class SubstepSchedule:
     ) -> SubstepSchedule:
         """The schedule of a task's ``physics.substep_zones`` for a peg (radius, chamfer) and a bore
         (inscribed radius), all in m."""
-        ce, m, td = cfg.chamfer_end, cfg.mouth, cfg.touchdown
+        ce, m, td, ap = cfg.chamfer_end, cfg.mouth, cfg.touchdown, cfg.approach
+
+        def mouth(z: MouthZone | None) -> tuple[int, float, float, float] | None:
+            return None if z is None else (z.substeps, z.band_mm * 1e-3, z.above_mm * 1e-3, z.below_mm * 1e-3)
+
         return cls(
             peg_radius_m=peg_radius_m,
             tip_chamfer_m=tip_chamfer_m,
             rim_radius_m=hole_radius_m - (peg_radius_m - tip_chamfer_m),
-            mouth=None if m is None else (m.substeps, m.band_mm * 1e-3, m.above_mm * 1e-3, m.below_mm * 1e-3),
+            mouth=mouth(m),
             chamfer_end=None if ce is None else (ce.substeps, ce.above_mm * 1e-3, ce.below_mm * 1e-3),
             touchdown=None if td is None else (td.substeps, td.height_mm * 1e-3),
+            approach=mouth(ap),
         )
 
     def substeps(self, rx: float, ry: float, rz: float, axis_z: float) -> int:
@@ -66,14 +73,15 @@ class SubstepSchedule:
         half = self.peg_radius_m * math.sqrt(max(0.0, 1.0 - axis_z * axis_z))
         # the tip face's lowest point: its edge, r − c from the centre, lowered by the tilt
         lowest = rz - (self.peg_radius_m - self.tip_chamfer_m) * (half / self.peg_radius_m)
-        m = self.mouth
-        if (
-            m is not None
-            and lowest < m[2]
-            and end_z + half > -m[3]
-            and math.hypot(rx, ry) <= self.rim_radius_m + m[1]
-        ):
-            n = m[0]
+        lateral = math.hypot(rx, ry)
+        for m in (self.mouth, self.approach):
+            if (
+                m is not None
+                and lowest < m[2]
+                and end_z + half > -m[3]
+                and lateral <= self.rim_radius_m + m[1]
+            ):
+                n = max(n, m[0])
         ce = self.chamfer_end
         if ce is not None and end_z + half > -ce[2] and end_z - half < ce[1]:
             n = max(n, ce[0])

@@ -112,6 +112,24 @@ def test_a_pose_in_both_zones_takes_the_larger_count_and_no_zone_means_one_step(
     assert schedule(chamfer_end=False, mouth=False).substeps(0.0, 0.0, rz, 1.0) == 1
 
 
+def test_the_approach_zone_is_a_second_wider_mouth_with_its_own_count() -> None:
+    """``approach``: the mouth's test with its own band and count; inside both the larger wins."""
+    cfg = SubstepZonesConfig(
+        mouth=MouthZone(substeps=10, band_mm=0.6, above_mm=0.1, below_mm=0.3),
+        approach=MouthZone(substeps=5, band_mm=2.0, above_mm=0.1, below_mm=0.3),
+    )
+    s = SubstepSchedule.from_config(cfg, R_PEG, CHAMFER, R_HOLE)
+    mouth_only = SubstepSchedule.from_config(
+        cfg.model_copy(update={"approach": None}), R_PEG, CHAMFER, R_HOLE
+    )
+    on_face = 0.0  # the tip face resting on the top face
+    assert s.substeps(RIM + 0.5e-3, 0.0, on_face, 1.0) == 10  # in both: the mouth's 10
+    assert s.substeps(0.0, RIM + 1.5e-3, on_face, 1.0) == 5  # the approach only
+    assert mouth_only.substeps(0.0, RIM + 1.5e-3, on_face, 1.0) == 1
+    assert s.substeps(RIM + 2.1e-3, 0.0, on_face, 1.0) == 1  # beyond both bands
+    assert s.substeps(0.0, RIM + 1.5e-3, 0.2e-3, 1.0) == 1  # 0.2 mm over the top face: above both
+
+
 def _peg_dict() -> dict:
     return yaml.safe_load((TASKS / "peg.yaml").read_text())
 
