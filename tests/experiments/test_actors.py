@@ -123,6 +123,13 @@ def test_an_interrupted_round_resumes_exactly(tmp_path: Path) -> None:
     _assert_same_run(tmp_path / "straight", tmp_path / "cut")
 
 
+def _smoke_task(tmp_path: Path, name: str, dqn: str) -> Path:
+    """tasks/peg-smoke.yaml with a ``dqn`` section of its own (YAML lines), written to tmp_path."""
+    task = tmp_path / f"{name}.yaml"
+    task.write_text(f"extends: {ROOT / 'tasks' / 'peg-smoke.yaml'}\nname: {name}\ndqn:\n{dqn}")
+    return task
+
+
 def _train_on_1_and_2_workers(task: Path, episodes: int, tmp_path: Path) -> list[Path]:
     """`stiffrl train TASK --seed 3` with --workers 1 and with 2; the two run folders."""
     runner = CliRunner()
@@ -141,10 +148,7 @@ def _train_on_1_and_2_workers(task: Path, episodes: int, tmp_path: Path) -> list
 def test_train_with_actors_gives_the_same_run_folder_on_1_and_2_processes(tmp_path: Path) -> None:
     """`stiffrl train` on the simulator with dqn.actors: 2: the episodes of each round run in two
     worker processes or in this one, and the run folders are identical but for wall-clock fields."""
-    task = tmp_path / "peg-smoke-actors.yaml"
-    task.write_text(
-        f"extends: {ROOT / 'tasks' / 'peg-smoke.yaml'}\nname: peg-smoke-actors\ndqn:\n  actors: 2\n"
-    )
+    task = _smoke_task(tmp_path, "peg-smoke-actors", "  actors: 2\n")
     runs = _train_on_1_and_2_workers(task, 4, tmp_path)
     _assert_same_run(*runs)
     assert len(read_trainlog(runs[0] / "train.h5").episodes()["episode"]) == 4
@@ -286,10 +290,8 @@ def test_train_with_the_pipeline_gives_the_same_run_folder_on_1_and_2_processes(
     """`stiffrl train` on the simulator with dqn.actors: 2 and dqn.pipeline: true: the learner
     overlaps the next round on two worker processes, or runs before it in this one; the run
     folders are identical but for wall-clock fields."""
-    task = tmp_path / "peg-smoke-pipe.yaml"
-    task.write_text(
-        f"extends: {ROOT / 'tasks' / 'peg-smoke.yaml'}\nname: peg-smoke-pipe\n"
-        "dqn:\n  actors: 2\n  pipeline: true\n  eval_every_episodes: 3\n"
+    task = _smoke_task(
+        tmp_path, "peg-smoke-pipe", "  actors: 2\n  pipeline: true\n  eval_every_episodes: 3\n"
     )
     runs = _train_on_1_and_2_workers(task, 5, tmp_path)
     _assert_same_run(*runs)
@@ -332,10 +334,10 @@ def test_a_demonstration_is_the_oracles_episode_and_the_run_is_the_same_on_1_and
     assert demo.actions.tolist() == oracle.actions.tolist()
     assert bool(demo.info["success"]) == bool(oracle.summary["success"])
 
-    yaml = tmp_path / "peg-smoke-demos.yaml"
-    yaml.write_text(
-        f"extends: {ROOT / 'tasks' / 'peg-smoke.yaml'}\nname: peg-smoke-demos\n"
-        "dqn:\n  actors: 2\n  pipeline: true\n  eval_every_episodes: 3\n  demo_every: 2\n"
+    yaml = _smoke_task(
+        tmp_path,
+        "peg-smoke-demos",
+        "  actors: 2\n  pipeline: true\n  eval_every_episodes: 3\n  demo_every: 2\n",
     )
     runs = _train_on_1_and_2_workers(yaml, 4, tmp_path)
     _assert_same_run(*runs)
