@@ -21,9 +21,9 @@ from typing import Any
 
 import numpy as np
 
-from stiffrl.config import TaskError, load_task, task_from_yaml_text
+from stiffrl.config import load_task, task_from_yaml_text
 from stiffrl.experiments.backends import Work, as_backend
-from stiffrl.experiments.evaluate import SweepPlan
+from stiffrl.experiments.evaluate import SweepPlan, parse_range
 from stiffrl.experiments.rollout import EpisodeJob, run_episode
 
 
@@ -62,11 +62,6 @@ def _run(worker: _Worker, job: EpisodeJob) -> bool:
     return bool(run_episode(worker.env, worker.policy, job, record=False).summary["success"])
 
 
-def _span(text: str) -> tuple[float, ...]:
-    a, b, s = (float(v) for v in text.split(":"))
-    return tuple(float(v) for v in np.round(np.arange(a, b + s / 2, s), 9))
-
-
 def main() -> int:
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("task")
@@ -80,12 +75,12 @@ def main() -> int:
     ap.add_argument("--workers", type=int, default=2)
     args = ap.parse_args()
     try:
+        xs, ys = parse_range(args.x_mm, "--x-mm"), parse_range(args.y_mm, "--y-mm")
         task = load_task(args.task)
         files = [(p, Path(p).read_bytes()) for p in args.policies]
-    except (TaskError, OSError) as exc:
+    except (ValueError, OSError) as exc:  # TaskError is a ValueError
         print(f"error: {exc}", file=sys.stderr)
         return 2
-    xs, ys = _span(args.x_mm), _span(args.y_mm)
     plan = SweepPlan(
         xs, ys, args.episodes_per_cell, args.seed, {"tilt_deg": args.tilt_deg}, "hole", args.cell_jitter_mm
     )
