@@ -1158,6 +1158,51 @@ def export_cmd(
     console.print(f"wrote {rep.out} (task {rep.task_name}, {rep.n_actions} actions)", markup=False)
 
 
+@app.command("ensemble")
+@user_errors
+def ensemble_cmd(
+    sources: Annotated[
+        list[Path],
+        typer.Argument(
+            help="Policy files (RUN_DIR/best.pt) and run folders trained with dqn.keep_snapshots: true.",
+            show_default=False,
+        ),
+    ],
+    out: Annotated[Path, typer.Option(help="Policy file to write (atomically).")] = Path("ensemble.pt"),
+    top: Annotated[
+        int, typer.Option(help="From each run folder, its networks of the N best evaluations.")
+    ] = 3,
+    force: Annotated[bool, typer.Option(help="Replace an existing --out.")] = False,
+    as_json: Annotated[bool, typer.Option("--json", help="Print the report as JSON.")] = False,
+) -> None:
+    """Combine networks into one policy file that acts on their mean Q (evaluate, sweep, export it).
+
+    A run folder gives the networks of its --top best greedy evaluations on its training run's
+    held-out episodes (the first is best.pt's); a policy file gives its network(s).
+    """
+    from stiffrl.experiments.ensemble import EnsembleError, write_ensemble
+
+    try:
+        rep = write_ensemble(sources, out, top=top, force=force)
+    except EnsembleError as exc:
+        raise UsageError(str(exc)) from None
+    if as_json:
+        sys.stdout.write(
+            json.dumps({"out": str(rep.out), "task_name": rep.task_name, "members": rep.members}) + "\n"
+        )
+        return
+    for m in rep.members:
+        ev = m["eval"] or {}
+        score = f"{100 * ev['success_rate']:.0f} % after episode {ev['episode']}" if ev else "no evaluation"
+        console.print(f"  {m['source']}  ({score})", markup=False, soft_wrap=True)
+    n = len(rep.members)
+    console.print(
+        f"wrote {rep.out}: {n} network{'s' if n != 1 else ''}, mean Q (task {rep.task_name})",
+        markup=False,
+        soft_wrap=True,
+    )
+
+
 @app.command("serve")
 @user_errors
 def serve_cmd(

@@ -814,6 +814,15 @@ class DQNConfig(_Model):
         ),
     )
 
+    keep_snapshots: bool = Field(
+        False,
+        description=(
+            "not the paper's: every greedy evaluation also writes the evaluated network to the run "
+            "folder's snapshots/epNNNNN.pt (a policy file, its evaluation in the metadata), for an "
+            "ensemble of one run's networks (stiffrl ensemble RUN_DIR). Changes nothing else of the run"
+        ),
+    )
+
     @model_validator(mode="after")
     def _pipeline_needs_rounds(self) -> DQNConfig:
         if self.pipeline and self.actors < 2:

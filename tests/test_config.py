@@ -64,9 +64,12 @@ def test_the_default_learns_from_pipelined_rounds_and_the_old_loop_stays_reprodu
     gamma = load_task(bench / "pipeline-gamma0995.yaml").model_dump(mode="json")
     pipe = load_task(bench / "actors4-pipeline.yaml").model_dump(mode="json")
     classic = load_task(bench / "actors1.yaml").model_dump(mode="json")
-    for t in (default, gamma, pipe, classic):
+    snap = load_task(bench / "snapshots.yaml").model_dump(mode="json")
+    for t in (default, gamma, pipe, classic, snap):
         t.pop("name")
     assert gamma == default
+    assert (snap["dqn"].pop("keep_snapshots"), default["dqn"].pop("keep_snapshots")) == (True, False)
+    assert snap == default
     assert (pipe["dqn"].pop("gamma"), default["dqn"].pop("gamma")) == (0.99, 0.995)
     assert pipe == default
     assert (classic["dqn"].pop("actors"), classic["dqn"].pop("pipeline"), classic["dqn"].pop("gamma")) == (

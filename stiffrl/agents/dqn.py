@@ -46,6 +46,8 @@ from stiffrl.config import DQNConfig
 
 POLICY_FORMAT = "stiffrl-policy"
 POLICY_VERSION = 1
+MAX_ENSEMBLE = 64  # networks in one ensemble file at most (a file is untrusted input)
+ENSEMBLE_VERSION = 2  # a policy file of several networks (mean Q); single networks stay version 1
 AGENT_STATE_FORMAT = "stiffrl-dqn-state"
 AGENT_STATE_VERSION = 1
 
@@ -105,6 +107,34 @@ class QNetwork(nn.Module):
     def forward(self, obs: torch.Tensor) -> torch.Tensor:
         """Q-values, shape ``(..., n_actions)``."""
         return self.net(obs)
+
+
+class QEnsemble(nn.Module):
+    """The mean of several Q-networks of one architecture: argmax of it is the ensemble's action.
+
+    :param members: the networks (same ``obs_dim``, ``n_actions`` and ``hidden``), at least one.
+
+    Raises:
+        ValueError: no members, or members of different shapes.
+    """
+
+    def __init__(self, members: Sequence[QNetwork]) -> None:
+        super().__init__()
+        if not members:
+            raise ValueError("an ensemble needs at least one network")
+        first = members[0]
+        for i, m in enumerate(members):
+            if (m.obs_dim, m.n_actions, m.hidden) != (first.obs_dim, first.n_actions, first.hidden):
+                raise ValueError(
+                    f"member {i} is {m.obs_dim} → {m.hidden} → {m.n_actions}, member 0 is "
+                    f"{first.obs_dim} → {first.hidden} → {first.n_actions}"
+                )
+        self.members = nn.ModuleList(members)
+        self.obs_dim, self.n_actions, self.hidden = first.obs_dim, first.n_actions, list(first.hidden)
+
+    def forward(self, obs: torch.Tensor) -> torch.Tensor:
+        """The members' mean Q-values, shape ``(..., n_actions)``."""
+        return torch.stack([m(obs) for m in self.members]).mean(dim=0)
 
 
 # --------------------------------------------------------------------------------------------------
@@ -577,16 +607,32 @@ def policy_bytes(agent: DQNAgent, meta: Mapping[str, Any] | None = None) -> byte
 
 
 def _policy_data(agent: DQNAgent, meta: Mapping[str, Any] | None) -> dict[str, Any]:
-    meta = dict(meta or {})
-    extra = _check_plain({k: v for k, v in meta.items() if k not in ("task_name", "normalisation")}, "meta")
     return {
         "format": POLICY_FORMAT,
         "version": POLICY_VERSION,
-        "obs_dim": agent.obs_dim,
-        "n_actions": agent.n_actions,
-        "hidden": list(agent.q.hidden),
+        **_network_fields(agent.q),
+        "weights": _weights(agent.q),
+        **_meta_fields(meta),
+    }
+
+
+def _network_fields(net: QNetwork | QEnsemble) -> dict[str, Any]:
+    return {
+        "obs_dim": net.obs_dim,
+        "n_actions": net.n_actions,
+        "hidden": list(net.hidden),
         "activation": "relu",
-        "weights": {k: v.detach().cpu().clone() for k, v in agent.q.state_dict().items()},
+    }
+
+
+def _weights(net: nn.Module) -> dict[str, torch.Tensor]:
+    return {k: v.detach().cpu().clone() for k, v in net.state_dict().items()}
+
+
+def _meta_fields(meta: Mapping[str, Any] | None) -> dict[str, Any]:
+    meta = dict(meta or {})
+    extra = _check_plain({k: v for k, v in meta.items() if k not in ("task_name", "normalisation")}, "meta")
+    return {
         "task_name": str(meta.get("task_name", "")),
         "normalisation": str(meta.get("normalisation", "")),
         "stiffrl_version": __version__,
@@ -594,15 +640,43 @@ def _policy_data(agent: DQNAgent, meta: Mapping[str, Any] | None) -> dict[str, A
     }
 
 
+def save_ensemble(
+    path: str | Path, members: Sequence[QNetwork], meta: Mapping[str, Any] | None = None
+) -> None:
+    """Write a policy file of several networks whose greedy action is argmax of their mean Q.
+
+    The layout of :func:`save_policy` with ``version`` 2 and ``members`` (a list of weight dicts, one
+    per network) in place of ``weights``; the networks share ``obs_dim``, ``n_actions`` and
+    ``hidden``. :func:`load_policy` reads both versions; a stiffrl that reads version 1 only refuses
+    an ensemble with one line instead of misreading it.
+
+    Raises:
+        ValueError: no members, or members of different shapes.
+        TypeError: a metadata value that is not plain.
+    """
+    ens = QEnsemble(list(members))
+    data = {
+        "format": POLICY_FORMAT,
+        "version": ENSEMBLE_VERSION,
+        **_network_fields(ens),
+        "members": [_weights(m) for m in ens.members],
+        "combine": "mean_q",
+        **_meta_fields(meta),
+    }
+    atomic_torch_save(data, path)
+
+
 class GreedyPolicy:
     """argmax Q of a loaded network; the :class:`stiffrl.agents.baselines.Policy` protocol.
 
-    :param net: the Q-network (moved to the CPU, evaluation only).
+    :param net: the Q-network, or an ensemble of them (moved to the CPU, evaluation only).
     :param name: the policy's display name.
     :param meta: the policy file's metadata (``task_name``, ``normalisation``, ``stiffrl_version``…).
     """
 
-    def __init__(self, net: QNetwork, name: str = "dqn", meta: Mapping[str, Any] | None = None) -> None:
+    def __init__(
+        self, net: QNetwork | QEnsemble, name: str = "dqn", meta: Mapping[str, Any] | None = None
+    ) -> None:
         self.net = net.cpu().eval()
         self.net.requires_grad_(False)
         self.name = name
@@ -658,17 +732,32 @@ def load_policy(
         data = _policy_of_checkpoint(path, data)
     if not isinstance(data, dict) or data.get("format") != POLICY_FORMAT:
         raise PolicyFileError(f"{path}: not a stiffrl policy file (no format {POLICY_FORMAT!r})")
-    if data.get("version") != POLICY_VERSION:
+    if data.get("version") not in (POLICY_VERSION, ENSEMBLE_VERSION):
         raise PolicyFileError(
-            f"{path}: policy file version {data.get('version')}, this stiffrl reads version {POLICY_VERSION}"
+            f"{path}: policy file version {data.get('version')}, this stiffrl reads versions "
+            f"{POLICY_VERSION} and {ENSEMBLE_VERSION}"
         )
     try:
         obs_dim, n_actions = int(data["obs_dim"]), int(data["n_actions"])
         hidden = [int(h) for h in data["hidden"]]
         if data.get("activation", "relu") != "relu":
             raise ValueError(f"activation {data['activation']!r}")
-        net = QNetwork(obs_dim, n_actions, hidden)
-        net.load_state_dict(data["weights"], strict=True)
+        net: QNetwork | QEnsemble
+        if data["version"] == ENSEMBLE_VERSION:
+            if data.get("combine") != "mean_q":
+                raise ValueError(f"combine {data.get('combine')!r}")
+            members = data["members"]
+            if not isinstance(members, list) or not 1 <= len(members) <= MAX_ENSEMBLE:
+                raise ValueError(f"members: a list of 1 to {MAX_ENSEMBLE} networks")
+            nets = []
+            for weights in members:
+                m = QNetwork(obs_dim, n_actions, hidden)
+                m.load_state_dict(weights, strict=True)
+                nets.append(m)
+            net = QEnsemble(nets)
+        else:
+            net = QNetwork(obs_dim, n_actions, hidden)
+            net.load_state_dict(data["weights"], strict=True)
     except (KeyError, TypeError, ValueError, RuntimeError) as exc:
         reason = str(exc).strip().splitlines()[0][:120] if str(exc).strip() else type(exc).__name__
         raise PolicyFileError(f"{path}: policy file is inconsistent ({reason})") from None

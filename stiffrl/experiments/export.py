@@ -348,6 +348,7 @@ def export_bundle(
                 "n_actions": t.n_actions,
                 "hidden": list(net.hidden),
                 "activation": "relu",
+                "members": len(getattr(net, "members", [net])),  # > 1: q is the mean of that many networks' Q
                 "greedy": "argmax of q, the first index on ties",
             },
             **manifest_for(t, files[TASK_FILE]),

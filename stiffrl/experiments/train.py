@@ -61,6 +61,7 @@ CHECKPOINT_FORMAT = "stiffrl-train-checkpoint"
 CHECKPOINT_VERSION = 1
 LATEST = "latest.pt"
 BEST = "best.pt"
+SNAPSHOTS = "snapshots"
 LOG = "train.h5"
 ROLLING_WINDOW = 20
 """Episodes in the rolling success rate / mean return handed to ``progress``."""
@@ -115,6 +116,11 @@ class TrainResult:
 # --------------------------------------------------------------------------------------------------
 # seeds and names
 # --------------------------------------------------------------------------------------------------
+def snapshot_path(run_dir: str | Path, episodes: int) -> Path:
+    """Where ``dqn.keep_snapshots`` puts the network evaluated after ``episodes`` episodes."""
+    return Path(run_dir) / SNAPSHOTS / f"ep{episodes:05d}.pt"
+
+
 def train_episode_seed(seed: int, index: int) -> int:
     """Reset seed of training episode ``index`` (0-based) of a run seeded ``seed``: < 2³¹."""
     return int(np.random.SeedSequence([seed, index]).generate_state(1, np.uint32)[0]) & 0x7FFF_FFFF
@@ -687,6 +693,9 @@ class _Run:
             policy_meta = {**self.meta, "task_name": self.task_name, "seed": self.seed}
             save_policy(self.run_dir / BEST, self.agent, {**policy_meta, "eval": asdict(ev)})
             self.best = ev
+        if self.cfg.keep_snapshots:
+            policy_meta = {**self.meta, "task_name": self.task_name, "seed": self.seed}
+            save_policy(snapshot_path(self.run_dir, k), self.agent, {**policy_meta, "eval": asdict(ev)})
         self.log.add_eval(k, rate, mean_ret, mean_t, len(self.eval_seeds), self.clock.wall)
         self.save(k)
         return ev
@@ -1017,7 +1026,11 @@ def _train_seed(trainer: _SeedTrainer, job: SeedJob) -> SeedRun:
             trainer.task, job.seed, run_dir, trainer.episodes, record_steps=trainer.record_steps,
             device=trainer.device,
         )  # fmt: skip
-        files = {p.name: p.read_bytes() for p in sorted(run_dir.iterdir()) if p.is_file()}
+        files = {
+            p.relative_to(run_dir).as_posix(): p.read_bytes()
+            for p in sorted(run_dir.rglob("*"))
+            if p.is_file()
+        }
     return SeedRun(job.seed, job.run_name, files, result)
 
 

@@ -125,6 +125,34 @@ def test_a_failed_check_writes_nothing(
     assert list(tmp_path.iterdir()) == []  # not even the temporary folder
 
 
+def test_an_ensemble_exports_as_one_network_that_averages(run_dir: Path, tmp_path: Path) -> None:
+    """`stiffrl ensemble` of best.pt and the checkpoint's network → one ONNX graph with the mean Q."""
+    import torch
+
+    from stiffrl.agents.dqn import QNetwork, save_ensemble
+
+    best = load_policy(run_dir / "best.pt")
+    other = QNetwork(
+        best.obs_dim, best.n_actions, best.net.hidden, generator=torch.Generator().manual_seed(7)
+    )
+    folder = tmp_path / "run"
+    folder.mkdir()
+    shutil.copy(run_dir / "latest.pt", folder / "latest.pt")  # the recorded states of the check
+    save_ensemble(folder / "ens.pt", [best.net, other], best.meta)
+    out = tmp_path / "bundle"
+    res = runner.invoke(app, ["export", str(folder / "ens.pt"), "--out", str(out)])
+    assert res.exit_code == 0, res.output
+    m = json.loads((out / "manifest.json").read_text())
+    assert m["network"]["members"] == 2 and m["verification"]["actions_equal"]
+    engine = bl.OnnxPolicy(bl.load_bundle(out))
+    with np.load(out / "verification.npz") as data:
+        states = data["states"][:300]
+    with torch.no_grad():
+        mean_q = (best.net(torch.from_numpy(states)) + other(torch.from_numpy(states))).numpy() / 2
+    np.testing.assert_allclose(engine.q_values(states), mean_q, rtol=0, atol=1e-5)
+    assert [engine.act(s) for s in states] == list(np.argmax(mean_q, axis=1))
+
+
 def test_export_refuses_an_existing_out_without_force(run_dir: Path, tmp_path: Path) -> None:
     out = tmp_path / "b"
     out.mkdir()

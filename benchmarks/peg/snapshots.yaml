@@ -1,0 +1,8 @@
+# tasks/peg.yaml that keeps every greedy evaluation's network (snapshots/epNNNNN.pt in the run
+# folder) for an ensemble of one run's networks (`stiffrl ensemble RUN_DIR`; issue 15). The run is
+# the default's, episode for episode and weight for weight (tested): keeping snapshots changes
+# nothing else.
+extends: ../../tasks/peg.yaml
+name: peg-snapshots
+dqn:
+  keep_snapshots: true              # the variant's one change
