@@ -68,8 +68,8 @@ def test_the_default_learns_from_pipelined_rounds_and_the_old_loop_stays_reprodu
     for t in (default, gamma, pipe, classic, snap):
         t.pop("name")
     assert gamma == default
-    assert (snap["dqn"].pop("keep_snapshots"), default["dqn"].pop("keep_snapshots")) == (True, False)
-    assert snap == default
+    assert (snap["dqn"]["keep_snapshots"], default["dqn"]["keep_snapshots"]) == (True, False)
+    assert {**snap, "dqn": {**snap["dqn"], "keep_snapshots": False}} == default
     assert (pipe["dqn"].pop("gamma"), default["dqn"].pop("gamma")) == (0.99, 0.995)
     assert pipe == default
     assert (classic["dqn"].pop("actors"), classic["dqn"].pop("pipeline"), classic["dqn"].pop("gamma")) == (
