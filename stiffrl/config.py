@@ -243,6 +243,17 @@ class TouchdownZone(_Model):
     height_mm: PositiveFloat = 0.05
 
 
+class BoreZone(_Model):
+    """Sub-steps while the part's tip centre is in the bore, between the top face and ``depth_mm``
+    under it, with the part tilted by at least ``min_tilt_deg``: a tilted part straightening in the
+    bore strikes the wall within one 1 ms step (docs/physics.md: 6.7–8.8 µm at 1.1–3.0 mm deep,
+    0.07–0.5° tilt). An upright part sliding down the bore is outside the zone."""
+
+    substeps: int = Field(..., ge=2, le=100, description="Bullet sub-steps per 1 ms step in the zone")
+    depth_mm: PositiveFloat = 3.5
+    min_tilt_deg: NonNegFloat = 0.05
+
+
 class SubstepZonesConfig(_Model):
     """Finer physics steps where the 1 ms step lets the part overlap the hole, the full step elsewhere.
 
@@ -260,6 +271,7 @@ class SubstepZonesConfig(_Model):
     )
     chamfer_end: ChamferEndZone | None = None
     touchdown: TouchdownZone | None = None
+    bore: BoreZone | None = None
     lookahead_ticks: int = Field(
         0,
         ge=0,

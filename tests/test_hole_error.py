@@ -384,15 +384,10 @@ def test_sweep_failures_tells_where_a_cells_failures_stopped(tmp_path: Path) -> 
     assert bad.returncode == 2 and len(bad.stderr.strip().splitlines()) == 1
 
 
-def test_ensemble_grid_of_one_policy_is_its_sweep(tmp_path: Path) -> None:
-    """benchmarks/ensemble_grid.py runs sweep-offsets' episodes: one policy file's successes per
-    cell are the sweep's, the same file twice (the mean of equal Q-values) changes nothing, and a
-    missing policy file is one line and exit code 2 (tasks/peg.yaml: start (−3, +3) mm from the
-    believed hole, hole errors (−3, 3) and (0, 3) mm, each ±0.25)."""
-    PEG = str(TASKS / "peg.yaml")
-    import subprocess
-    import sys
-
+def test_an_ensemble_file_sweeps_like_its_policy(tmp_path: Path) -> None:
+    """`stiffrl ensemble` of one policy file twice (the mean of equal Q-values) runs sweep-offsets'
+    episodes with that policy's actions: the same successes per cell (tasks/peg.yaml: start (−3, +3)
+    mm from the believed hole, hole errors (−3, 3) and (0, 3) mm, each ±0.25)."""
     import torch
 
     from stiffrl.agents.dqn import DQNAgent, save_policy
@@ -404,34 +399,17 @@ def test_ensemble_grid_of_one_policy_is_its_sweep(tmp_path: Path) -> None:
         list(agent.q.parameters())[-1][3] += 100.0  # the output bias: K4 wins whatever the state
     pol = tmp_path / "p.pt"
     save_policy(pol, agent, {})
-    grid = [
-        "--x-mm=-3:0:3",
-        "--y-mm=3:3:1",
-        "--episodes-per-cell",
-        "1",
-        "--cell-jitter-mm",
-        "0.25",
-        "--seed",
-        "4",
-        "--tilt-deg",
-        "0",
-    ]
-    out = tmp_path / "s.h5"
-    res = runner.invoke(app, ["sweep-offsets", PEG, "--policy", str(pol), "--vary", "hole", *grid,
-                              "--workers", "1", "--out", str(out)])  # fmt: skip
+    res = runner.invoke(app, ["ensemble", str(pol), str(pol), "--out", str(tmp_path / "e.pt")])
     assert res.exit_code == 0, res.output
-    want = read_sweep(out).grids()
-    script = str(ROOT / "benchmarks" / "ensemble_grid.py")
-    outputs = []
-    for files in ([str(pol)], [str(pol), str(pol)]):
-        done = subprocess.run([sys.executable, script, PEG, *files, *grid, "--workers", "1"],
-                              capture_output=True, text=True, check=True)  # fmt: skip
-        outputs.append(done.stdout.splitlines()[1:])
-    assert outputs[0] == outputs[1]
-    row = outputs[0][-1].split()
+    grid = ["--x-mm=-3:0:3", "--y-mm=3:3:1", "--episodes-per-cell", "1", "--cell-jitter-mm", "0.25",
+            "--seed", "4", "--tilt-deg", "0", "--workers", "1"]  # fmt: skip
+    got = []
+    for name in ("p", "e"):
+        out = tmp_path / f"s-{name}.h5"
+        policy = str(tmp_path / f"{name}.pt")
+        res = runner.invoke(app, ["sweep-offsets", str(TASKS / "peg.yaml"), "--policy", policy,
+                                  "--vary", "hole", *grid, "--out", str(out)])  # fmt: skip
+        assert res.exit_code == 0, res.output
+        got.append(read_sweep(out).grids()["successes"].tolist())
     # K4 inserts a hole under the start, not one 4.2 mm away: both outcomes are compared
-    assert [int(c.split("/")[0]) for c in row[1:]] == want["successes"][0].tolist() == [1, 0]
-    bad = subprocess.run(
-        [sys.executable, script, SMOKE, str(tmp_path / "none.pt")], capture_output=True, text=True
-    )
-    assert bad.returncode == 2 and len(bad.stderr.strip().splitlines()) == 1
+    assert got[0] == got[1] == [[1, 0]]

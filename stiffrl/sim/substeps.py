@@ -31,6 +31,8 @@ class SubstepSchedule:
         chamfer_end: ``(substeps, above_m, below_m)`` or ``None`` (:class:`~stiffrl.config.ChamferEndZone`).
         touchdown: ``(substeps, height_m)`` or ``None`` (:class:`~stiffrl.config.TouchdownZone`).
         approach: a second mouth zone, like ``mouth`` (``SubstepZonesConfig.approach``).
+        bore: ``(substeps, depth_m, min_axis_z)`` or ``None`` (:class:`~stiffrl.config.BoreZone`;
+            ``min_axis_z`` is cos of its minimum tilt: the zone holds while axis_z ≤ it).
     """
 
     peg_radius_m: float
@@ -40,6 +42,7 @@ class SubstepSchedule:
     chamfer_end: tuple[int, float, float] | None
     touchdown: tuple[int, float] | None = None
     approach: tuple[int, float, float, float] | None = None
+    bore: tuple[int, float, float] | None = None
 
     @classmethod
     def from_config(
@@ -47,7 +50,7 @@ class SubstepSchedule:
     ) -> SubstepSchedule:
         """The schedule of a task's ``physics.substep_zones`` for a peg (radius, chamfer) and a bore
         (inscribed radius), all in m."""
-        ce, m, td, ap = cfg.chamfer_end, cfg.mouth, cfg.touchdown, cfg.approach
+        ce, m, td, ap, bz = cfg.chamfer_end, cfg.mouth, cfg.touchdown, cfg.approach, cfg.bore
 
         def mouth(z: MouthZone | None) -> tuple[int, float, float, float] | None:
             return None if z is None else (z.substeps, z.band_mm * 1e-3, z.above_mm * 1e-3, z.below_mm * 1e-3)
@@ -60,6 +63,9 @@ class SubstepSchedule:
             chamfer_end=None if ce is None else (ce.substeps, ce.above_mm * 1e-3, ce.below_mm * 1e-3),
             touchdown=None if td is None else (td.substeps, td.height_mm * 1e-3),
             approach=mouth(ap),
+            bore=None
+            if bz is None
+            else (bz.substeps, bz.depth_mm * 1e-3, math.cos(math.radians(bz.min_tilt_deg))),
         )
 
     def substeps(self, rx: float, ry: float, rz: float, axis_z: float) -> int:
@@ -88,4 +94,7 @@ class SubstepSchedule:
         td = self.touchdown
         if td is not None and 0.0 < lowest < td[1]:
             n = max(n, td[0])
+        bz = self.bore
+        if bz is not None and -bz[1] <= rz < 0.0 and lateral < self.rim_radius_m and axis_z <= bz[2]:
+            n = max(n, bz[0])
         return n

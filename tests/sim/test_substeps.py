@@ -11,6 +11,7 @@ import pytest
 import yaml
 
 from stiffrl.config import (
+    BoreZone,
     ChamferEndZone,
     MouthZone,
     SubstepZonesConfig,
@@ -128,6 +129,19 @@ def test_the_approach_zone_is_a_second_wider_mouth_with_its_own_count() -> None:
     assert mouth_only.substeps(0.0, RIM + 1.5e-3, on_face, 1.0) == 1
     assert s.substeps(RIM + 2.1e-3, 0.0, on_face, 1.0) == 1  # beyond both bands
     assert s.substeps(0.0, RIM + 1.5e-3, 0.2e-3, 1.0) == 1  # 0.2 mm over the top face: above both
+
+
+def test_the_bore_zone_holds_for_a_tilted_part_in_the_bore_only() -> None:
+    """``bore``: the tip centre under the top face down to depth_mm, on the axis, tilted ≥ min_tilt."""
+    cfg = SubstepZonesConfig(bore=BoreZone(substeps=4, depth_mm=3.5, min_tilt_deg=0.05))
+    s = SubstepSchedule.from_config(cfg, R_PEG, CHAMFER, R_HOLE)
+    tilt = lambda deg: math.cos(math.radians(deg))  # noqa: E731
+    assert s.substeps(5e-6, 0.0, -2.0e-3, tilt(0.2)) == 4  # 2 mm deep, 0.2°
+    assert s.substeps(5e-6, 0.0, -2.0e-3, tilt(0.04)) == 1  # nearly upright
+    assert s.substeps(5e-6, 0.0, -2.0e-3, 1.0) == 1  # upright
+    assert s.substeps(5e-6, 0.0, -3.6e-3, tilt(0.2)) == 1  # deeper than the zone
+    assert s.substeps(5e-6, 0.0, 0.0, tilt(0.2)) == 1  # on the top face
+    assert s.substeps(RIM + 1e-4, 0.0, -0.2e-3, tilt(0.2)) == 1  # the chamfer on the rim: not the bore
 
 
 def _peg_dict() -> dict:
