@@ -11,6 +11,8 @@ resume, loop, evaluation, saving — that writes into ``run_dir``:
   greedy evaluation so far: highest success rate, ties broken by mean return (DESIGN §3, sixth
   round: select checkpoints by greedy success on held-out seeds; training curves overstate it).
 * ``train.h5`` — the training log (:mod:`stiffrl.io.trainlog`), after every evaluation and at the end.
+* ``snapshots/epNNNNN.pt`` — with ``dqn.keep_snapshots``, a policy file of every evaluated network
+  (its evaluation in the metadata), for ``stiffrl ensemble``.
 
 All three are written atomically. Episode ``i`` (0-based) is reset with
 :func:`train_episode_seed` ``(seed, i)``; evaluations use the fixed held-out seeds
@@ -688,14 +690,13 @@ class _Run:
         self.clock.wall += time.perf_counter() - t0  # the run's clock at its end, saved below too
         ev = EvalResult(k, rate, mean_ret, mean_t, len(self.eval_seeds))
         best = self.best
+        policy_meta = {**self.meta, "task_name": self.task_name, "seed": self.seed, "eval": asdict(ev)}
         if best is None or (ev.success_rate, ev.mean_return) > (best.success_rate, best.mean_return):
             # best.pt first: if interrupted here, the resumed run re-runs this (identical) evaluation.
-            policy_meta = {**self.meta, "task_name": self.task_name, "seed": self.seed}
-            save_policy(self.run_dir / BEST, self.agent, {**policy_meta, "eval": asdict(ev)})
+            save_policy(self.run_dir / BEST, self.agent, policy_meta)
             self.best = ev
         if self.cfg.keep_snapshots:
-            policy_meta = {**self.meta, "task_name": self.task_name, "seed": self.seed}
-            save_policy(snapshot_path(self.run_dir, k), self.agent, {**policy_meta, "eval": asdict(ev)})
+            save_policy(snapshot_path(self.run_dir, k), self.agent, policy_meta)
         self.log.add_eval(k, rate, mean_ret, mean_t, len(self.eval_seeds), self.clock.wall)
         self.save(k)
         return ev
@@ -997,7 +998,8 @@ class SeedRun:
     Attributes:
         seed: the run seed.
         run_name: the run folder's name.
-        files: file name → bytes (``latest.pt``, ``best.pt``, ``train.h5``).
+        files: path in the run folder → bytes (``latest.pt``, ``best.pt``, ``train.h5``,
+            ``snapshots/…``).
         result: the run's :class:`TrainResult` (``run_dir`` as it was on the worker).
     """
 

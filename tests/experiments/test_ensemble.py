@@ -139,3 +139,25 @@ def test_stiffrl_ensemble_command_and_its_errors(runs: tuple[Path, Path], tmp_pa
         res = runner.invoke(app, ["ensemble", *args])
         assert res.exit_code == 2 and res.output.count("\n") == 1 and "error:" in res.output, res.output
     assert not (tmp_path / "x.pt").exists()
+
+
+@pytest.mark.slow
+def test_train_seeds_brings_the_snapshots_back_from_its_workers(tmp_path: Path) -> None:
+    """`stiffrl train --seeds` on worker processes: each run folder gets its snapshots/ too."""
+    root = Path(__file__).resolve().parents[2]
+    task = tmp_path / "smoke-snap.yaml"
+    task.write_text(
+        f"extends: {root / 'tasks' / 'peg-smoke.yaml'}\nname: smoke-snap\ndqn:\n  keep_snapshots: true\n"
+    )
+    out = tmp_path / "runs"
+    res = CliRunner().invoke(
+        app, ["train", str(task), "--episodes", "2", "--seeds", "4,5", "--workers", "2", "--out", str(out)]
+    )
+    assert res.exit_code == 0, res.output
+    for run in out.iterdir():
+        (snap,) = (run / "snapshots").iterdir()  # one evaluation, after episode 2
+        assert snap.name == "ep00002.pt"
+        assert _same(
+            torch.load(snap, weights_only=True)["weights"],
+            torch.load(run / "best.pt", weights_only=True)["weights"],
+        )
