@@ -12,7 +12,8 @@ The pieces, in the order a reader meets them in :func:`stiffrl.experiments.train
   ``learning_starts`` env steps were taken; ``double`` (Double DQN, van Hasselt et al. 2016) and
   ``n_step`` returns from the task's ``dqn`` section (``tasks/peg.yaml`` runs Double DQN with 5-step
   returns; the defaults, ``double: false`` and ``n_step: 1``, are the paper's plain DQN).
-* The *policy file* (:func:`save_policy`, :func:`load_policy`): the greedy network's tensors plus
+* The *policy file* (:func:`save_policy`, :func:`load_policy`; :func:`save_ensemble` for several
+  networks acting on their mean Q, :class:`QEnsemble`): the greedy network's tensors plus
   plain metadata, read with ``torch.load(weights_only=True)`` because a policy file is untrusted
   input.
 
