@@ -48,6 +48,7 @@ from stiffrl.config import DQNConfig
 POLICY_FORMAT = "stiffrl-policy"
 POLICY_VERSION = 1
 MAX_ENSEMBLE = 64  # networks in one ensemble file at most (a file is untrusted input)
+MAX_WIDTH, MAX_LAYERS = 4096, 16  # a policy file's layer widths and hidden layers at most (likewise)
 ENSEMBLE_VERSION = 2  # a policy file of several networks (mean Q); single networks stay version 1
 AGENT_STATE_FORMAT = "stiffrl-dqn-state"
 AGENT_STATE_VERSION = 1
@@ -741,6 +742,11 @@ def load_policy(
     try:
         obs_dim, n_actions = int(data["obs_dim"]), int(data["n_actions"])
         hidden = [int(h) for h in data["hidden"]]
+        if len(hidden) > MAX_LAYERS or not all(1 <= w <= MAX_WIDTH for w in [obs_dim, n_actions, *hidden]):
+            raise ValueError(
+                f"sizes {obs_dim} → {hidden} → {n_actions}: at most {MAX_LAYERS} hidden layers of "
+                f"1 to {MAX_WIDTH} units"
+            )
         if data.get("activation", "relu") != "relu":
             raise ValueError(f"activation {data['activation']!r}")
         net: QNetwork | QEnsemble

@@ -93,6 +93,8 @@ def test_a_bad_ensemble_file_is_one_line(tmp_path: Path) -> None:
         ({"members": [*data["members"][:1], {"bogus": torch.zeros(1)}]}, "inconsistent"),
         ({"combine": "vote"}, "combine"),
         ({"version": 3}, "version 3"),
+        ({"hidden": [10**9, 16]}, "at most 16 hidden layers"),  # refused before anything is allocated
+        ({"hidden": [16] * 17}, "at most 16 hidden layers"),
     ):
         torch.save({**data, **change}, tmp_path / "bad.pt")
         with pytest.raises(PolicyFileError) as err:
