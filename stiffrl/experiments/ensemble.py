@@ -21,7 +21,7 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
-from stiffrl.agents.dqn import PolicyFileError, QNetwork, load_policy, save_ensemble
+from stiffrl.agents.dqn import PolicyFileError, QEnsemble, QNetwork, load_policy, save_ensemble
 from stiffrl.config import TaskError, task_from_yaml_text
 from stiffrl.experiments.rollout import state_mismatch
 from stiffrl.experiments.train import SNAPSHOTS
@@ -55,6 +55,11 @@ def ranked_snapshots(run_dir: Path) -> list[Path]:
     Raises:
         EnsembleError: no ``snapshots/`` folder, or a snapshot without its evaluation.
     """
+    return [f for f, _ in _ranked(run_dir)]
+
+
+def _ranked(run_dir: Path) -> list[tuple[Path, Any]]:
+    """:func:`ranked_snapshots` with each snapshot's loaded policy (each file read once)."""
     folder = run_dir / SNAPSHOTS
     files = sorted(folder.glob("ep*.pt")) if folder.is_dir() else []
     if not files:
@@ -64,13 +69,14 @@ def ranked_snapshots(run_dir: Path) -> list[Path]:
         )
     keyed = []
     for f in files:
-        ev = _load(f).meta.get("eval")
+        policy = _load(f)
+        ev = policy.meta.get("eval")
         if not isinstance(ev, dict) or not {"success_rate", "mean_return", "episode"} <= set(ev):
             raise EnsembleError(
                 f"{f}: a snapshot without its evaluation (success_rate, mean_return, episode)"
             )
-        keyed.append(((-float(ev["success_rate"]), -float(ev["mean_return"]), int(ev["episode"])), f))
-    return [f for _, f in sorted(keyed)]
+        keyed.append(((-float(ev["success_rate"]), -float(ev["mean_return"]), int(ev["episode"])), f, policy))
+    return [(f, policy) for _, f, policy in sorted(keyed, key=lambda row: row[:2])]
 
 
 def _load(path: Path) -> Any:
@@ -93,14 +99,13 @@ def gather(sources: Sequence[str | Path], top: int) -> list[Member]:
     members: list[Member] = []
     for src in map(Path, sources):
         if src.is_dir():
-            files = ranked_snapshots(src)[:top]
+            loaded = _ranked(src)[:top]
         elif src.exists():
-            files = [src]
+            loaded = [(src, _load(src))]
         else:
             raise EnsembleError(f"{src}: no such policy file or run folder")
-        for f in files:
-            policy = _load(f)
-            nets = list(policy.net.members) if hasattr(policy.net, "members") else [policy.net]
+        for f, policy in loaded:
+            nets = list(policy.net.members) if isinstance(policy.net, QEnsemble) else [policy.net]
             members += [Member(str(f), n, dict(policy.meta)) for n in nets]
     return members
 

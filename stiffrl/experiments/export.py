@@ -276,7 +276,7 @@ def export_bundle(
     """
     import torch
 
-    from stiffrl.agents.dqn import PolicyFileError, load_policy
+    from stiffrl.agents.dqn import PolicyFileError, QEnsemble, load_policy
     from stiffrl.experiments.rollout import state_mismatch  # not at the top: serve needs no h5py
 
     policy_path, out = Path(policy_path), Path(out)
@@ -348,7 +348,7 @@ def export_bundle(
                 "n_actions": t.n_actions,
                 "hidden": list(net.hidden),
                 "activation": "relu",
-                "members": len(getattr(net, "members", [net])),  # > 1: q is the mean of that many networks' Q
+                "members": len(net.members) if isinstance(net, QEnsemble) else 1,  # > 1: q is their mean Q
                 "greedy": "argmax of q, the first index on ties",
             },
             **manifest_for(t, files[TASK_FILE]),
