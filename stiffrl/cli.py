@@ -25,6 +25,7 @@ from stiffrl import __version__
 from stiffrl import console as view
 from stiffrl.config import Task, TaskError, load_task
 from stiffrl.experiments.backends import Backend, BackendError, WorkerLost, make_backend
+from stiffrl.reproducible import kernel_report
 
 app = typer.Typer(
     name="stiffrl",
@@ -154,6 +155,7 @@ def run_metadata(
         "policy": policy,
         "workers": engine.workers,
         "backend": engine.name,
+        "cpu_kernels": kernel_report(),
         **extra,
     }
 
@@ -460,7 +462,10 @@ def bench_cmd(
     if as_json:
         sys.stdout.write(json.dumps(res, indent=1) + "\n")
         return
-    t = Table(title=f"{res['task']}: one core, {seeds} oracle episodes, {res['kernels']} kernels")
+    t = Table(
+        title=f"{res['task']}: one core, {seeds} oracle episodes, {res['kernels']} kernels",
+        caption=res["cpu_kernels"],
+    )
     t.add_column("phase")
     t.add_column("real-time factor", justify="right")
     t.add_column("physics steps / s", justify="right")

@@ -29,6 +29,7 @@ from stiffrl.io.results import (
     write_sweep,
 )
 from stiffrl.io.trainlog import TrainLog
+from stiffrl.reproducible import kernel_report
 
 TASKS = Path(__file__).resolve().parents[1] / "tasks"
 SMOKE = str(TASKS / "peg-smoke.yaml")
@@ -270,6 +271,7 @@ def test_evaluate_writes_traces_and_prints_rollouts_summary(tmp_path: Path) -> N
     data = _json(res.output)
     r = read_results(out)
     assert r.attrs["kind"] == "evaluate" and r.attrs["workers"] == 1
+    assert r.attrs["cpu_kernels"] == kernel_report()  # the numerical kernels it ran (reproducible.py)
     again = json.loads(json.dumps(ro.summarise(r.episodes)))
     assert {k: v for k, v in data.items() if k != "results"} == {
         k: v for k, v in again.items() if k != "results"

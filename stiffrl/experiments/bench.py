@@ -26,6 +26,7 @@ from stiffrl.agents.baselines import OraclePolicy
 from stiffrl.config import Task
 from stiffrl.envs.insertion import InsertionEnv
 from stiffrl.kernels import implementation
+from stiffrl.reproducible import kernel_report
 from stiffrl.sim.cells import AssemblyCell
 
 
@@ -92,6 +93,7 @@ def bench(task: Task, seeds: int = 5, seed: int = 0) -> dict[str, Any]:
         "task": task.name,
         "seeds": seeds,
         "kernels": implementation(),  # "c": the compiled loop arithmetic; "python": the references
+        "cpu_kernels": kernel_report(),  # the numerical libraries' kernels (stiffrl/reproducible.py)
         "rtf_episode": statistics.median(episode_rtf),
         "rtf_episode_all": episode_rtf,
         "rtf_episode_training": statistics.median(training_rtf),

@@ -58,6 +58,7 @@ from stiffrl.config import DQNConfig, Task, task_from_yaml_text
 from stiffrl.experiments.actors import ActorEpisode, ActorJob, Collector, drain, epsilons, local_collector
 from stiffrl.experiments.backends import Backend, Work
 from stiffrl.io.trainlog import TrainLog
+from stiffrl.reproducible import kernel_report
 
 CHECKPOINT_FORMAT = "stiffrl-train-checkpoint"
 CHECKPOINT_VERSION = 1
@@ -678,6 +679,7 @@ class _Run:
                 "wall_s": self.clock.wall,
                 "time_in_env_s": self.clock.env,
                 "time_in_learning_s": self.clock.learn,
+                "cpu_kernels": kernel_report(),
             },
         )
 

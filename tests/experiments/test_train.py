@@ -27,6 +27,7 @@ from stiffrl.experiments.train import (
     train_episode_seed,
 )
 from stiffrl.io.trainlog import TrainLog, TrainLogError, differing_columns, read_trainlog
+from stiffrl.reproducible import kernel_report
 
 torch.set_num_threads(1)
 
@@ -189,6 +190,7 @@ def test_dqn_learns_the_corridor(tmp_path: Path) -> None:
     assert np.all(ev["wall_s"] > 0) and np.all(np.diff(ev["wall_s"]) > 0)
     assert ev["wall_s"][-1] <= res.wall_s + 1e-9
     assert ev["wall_s"][-1] == log.attrs["wall_s"]  # the file's clock counts its last evaluation
+    assert log.attrs["cpu_kernels"] == kernel_report()  # the numerical kernels it ran (reproducible.py)
 
 
 # ------------------------------------------------------------------------ determinism, resume

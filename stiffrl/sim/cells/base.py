@@ -210,6 +210,16 @@ class AssemblyCell(ABC):
         self._stepped_substeps = self._substeps
 
     @property
+    def surface_mode(self) -> bool:
+        """Whether the next step runs the top-face solver settings (:meth:`set_surface_contact`)."""
+        return self._surface
+
+    @property
+    def substeps(self) -> int:
+        """Bullet sub-steps the next step takes (:meth:`set_substeps`)."""
+        return self._substeps
+
+    @property
     def stepped_substeps(self) -> int:
         """Bullet sub-steps the last step took (1: one whole step)."""
         return self._stepped_substeps

@@ -1,0 +1,137 @@
+"""The same seed gives the same numbers on every x86-64 CPU: pinning the libraries' CPU kernels.
+
+numpy's OpenBLAS and torch's MKL, oneDNN and ATen choose their kernels at run time from the CPU.
+On a CPU with AVX-512 they take other kernels than on one with AVX2 alone, and those round
+differently in the last bit: the 1 kHz loop's BLAS products and LAPACK solve (the admittance update,
+the IK step) drift apart by an ulp, a contact-rich episode turns that into another trajectory, and
+the learner's updates into another policy. Measured (docs/results.md, "Reproducibility across
+machines"): on an AVX-512 machine 4 of the 36 fingerprinted episodes of
+``benchmarks/trace_hashes.py`` changed and ``stiffrl train tasks/peg.yaml --seed 1`` learnt another
+run; with the kernels pinned to the AVX2 ones, every fingerprint and the run were those recorded on
+the AVX2 machines that measured this repository's results.
+
+:func:`pin_cpu_kernels` sets the libraries' own switches, before they load: ``OPENBLAS_CORETYPE``
+(read when OpenBLAS loads, i.e. at numpy's import), ``MKL_CBWR`` (MKL's conditional numerical
+reproducibility), ``ATEN_CPU_CAPABILITY`` and ``ONEDNN_MAX_CPU_ISA``. ``stiffrl/__init__.py`` calls
+it first, so any program that imports stiffrl before numpy and torch — the ``stiffrl`` command, its
+worker processes (which inherit the environment), Ray's workers — runs the pinned kernels. A value
+already in the environment wins; ``STIFFRL_NATIVE_KERNELS=1`` turns the pinning off. It applies only
+where the pinned kernels can run (x86-64 with AVX2 and FMA); elsewhere the libraries keep their
+choice and results may differ from the recorded ones in the last bits (and then in trajectories).
+:func:`kernel_report` says what is in force; results and training files record it
+(``cpu_kernels``).
+
+This module imports nothing beyond the standard library: it runs before numpy.
+"""
+
+from __future__ import annotations
+
+import ctypes
+import os
+import platform
+import sys
+from collections.abc import Mapping, MutableMapping
+from pathlib import Path
+
+#: The switches and the AVX2 kernels they select.
+PINS: dict[str, str] = {
+    "OPENBLAS_CORETYPE": "Haswell",
+    "MKL_CBWR": "AVX2",
+    "ATEN_CPU_CAPABILITY": "avx2",
+    "ONEDNN_MAX_CPU_ISA": "AVX2",
+}
+#: Set to 1 to keep the libraries' own kernel choice.
+OPT_OUT = "STIFFRL_NATIVE_KERNELS"
+#: CPU features the pinned kernels need.
+REQUIRED_FLAGS = frozenset({"avx2", "fma"})
+
+
+def cpu_flags(cpuinfo: Path = Path("/proc/cpuinfo")) -> frozenset[str]:
+    """The CPU's feature flags as Linux lists them (empty where there is no ``/proc/cpuinfo``)."""
+    try:
+        with cpuinfo.open(encoding="ascii", errors="replace") as f:
+            for line in f:
+                if line.startswith("flags"):
+                    return frozenset(line.partition(":")[2].split())
+    except OSError:
+        pass
+    return frozenset()
+
+
+def pins_for(environ: Mapping[str, str], machine: str, flags: frozenset[str]) -> dict[str, str]:
+    """The switches to set: those of :data:`PINS` not already in ``environ``, where the pinned
+    kernels can run on ``machine`` with ``flags``, unless :data:`OPT_OUT` is 1."""
+    if environ.get(OPT_OUT, "") == "1":
+        return {}
+    if machine.lower() not in ("x86_64", "amd64") or not REQUIRED_FLAGS <= flags:
+        return {}
+    return {k: v for k, v in PINS.items() if k not in environ}
+
+
+def pin_cpu_kernels(environ: MutableMapping[str, str] = os.environ) -> dict[str, str]:
+    """Set the kernel switches in ``environ`` (:func:`pins_for`); returns what it set.
+
+    A library loaded before this call has chosen its kernels already: for it the switch is set to
+    that choice instead (numpy's OpenBLAS core, torch's ATen capability), so that the worker
+    processes, which inherit ``environ``, compute as this process does; its results may then differ
+    from the recorded ones in the last bits, and :func:`kernel_report` shows it.
+    """
+    pins = pins_for(environ, platform.machine(), cpu_flags())
+    if "numpy" in sys.modules and "OPENBLAS_CORETYPE" not in environ:
+        core = openblas_core()
+        pins.pop("OPENBLAS_CORETYPE", None)
+        if core:
+            pins["OPENBLAS_CORETYPE"] = core
+    if "torch" in sys.modules:
+        for k in ("MKL_CBWR", "ATEN_CPU_CAPABILITY", "ONEDNN_MAX_CPU_ISA"):
+            pins.pop(k, None)
+        if "ATEN_CPU_CAPABILITY" not in environ:
+            capability = sys.modules["torch"].backends.cpu.get_cpu_capability()
+            pins["ATEN_CPU_CAPABILITY"] = str(capability).lower()
+    environ.update(pins)
+    return pins
+
+
+_core: list[str | None] = []  # openblas_core's answer, once numpy is loaded (it cannot change)
+
+
+def openblas_core() -> str | None:
+    """The kernel family numpy's OpenBLAS runs (e.g. ``Haswell``, ``SkylakeX``), or ``None`` where
+    numpy is not loaded or its BLAS is not a recognisable OpenBLAS."""
+    numpy = sys.modules.get("numpy")
+    if numpy is None or not getattr(numpy, "__file__", None):
+        return None
+    if not _core:
+        _core.append(_read_openblas_core(Path(numpy.__file__).parent))
+    return _core[0]
+
+
+def _read_openblas_core(root: Path) -> str | None:
+    candidates = sorted((root.parent / "numpy.libs").glob("*openblas*")) + sorted(
+        root.glob("**/*openblas*.so*")
+    )
+    for lib_path in candidates:
+        try:
+            lib = ctypes.CDLL(str(lib_path))
+        except OSError:
+            continue
+        for symbol in (
+            "scipy_openblas_get_corename64_",
+            "scipy_openblas_get_corename",
+            "openblas_get_corename",
+        ):
+            fn = getattr(lib, symbol, None)
+            if fn is not None:
+                fn.restype = ctypes.c_char_p
+                name = fn()
+                return name.decode(errors="replace").strip() if name else None
+    return None
+
+
+def kernel_report() -> str:
+    """One line on the kernels in force, for results files and ``stiffrl bench``: the OpenBLAS core
+    and each torch-side switch, e.g. ``openblas Haswell; MKL_CBWR=AVX2; ATEN_CPU_CAPABILITY=avx2;
+    ONEDNN_MAX_CPU_ISA=AVX2``; ``native`` for a switch left unset."""
+    parts = [f"openblas {openblas_core() or 'unknown'}"]
+    parts += [f"{k}={os.environ.get(k, 'native')}" for k in PINS if k != "OPENBLAS_CORETYPE"]
+    return "; ".join(parts)
