@@ -46,16 +46,29 @@ OPT_OUT = "STIFFRL_NATIVE_KERNELS"
 REQUIRED_FLAGS = frozenset({"avx2", "fma"})
 
 
-def cpu_flags(cpuinfo: Path = Path("/proc/cpuinfo")) -> frozenset[str]:
-    """The CPU's feature flags as Linux lists them (empty where there is no ``/proc/cpuinfo``)."""
+def _cpuinfo_field(name: str, cpuinfo: Path) -> str | None:
     try:
         with cpuinfo.open(encoding="ascii", errors="replace") as f:
             for line in f:
-                if line.startswith("flags"):
-                    return frozenset(line.partition(":")[2].split())
+                if line.startswith(name):
+                    return line.partition(":")[2].strip()
     except OSError:
         pass
-    return frozenset()
+    return None
+
+
+def cpu_flags(cpuinfo: Path = Path("/proc/cpuinfo")) -> frozenset[str]:
+    """The CPU's feature flags as Linux lists them (empty where there is no ``/proc/cpuinfo``)."""
+    return frozenset((_cpuinfo_field("flags", cpuinfo) or "").split())
+
+
+def cpu_model(cpuinfo: Path = Path("/proc/cpuinfo")) -> str:
+    """The CPU's model name and widest vector extension, e.g. ``Intel(R) Xeon(R) Processor,
+    AVX-512`` (``platform.processor()`` where there is no ``/proc/cpuinfo``)."""
+    name = _cpuinfo_field("model name", cpuinfo) or platform.processor() or platform.machine()
+    flags = cpu_flags(cpuinfo)
+    widest = "AVX-512" if "avx512f" in flags else "AVX2" if "avx2" in flags else None
+    return f"{name}, {widest}" if widest else name
 
 
 def pins_for(environ: Mapping[str, str], machine: str, flags: frozenset[str]) -> dict[str, str]:
@@ -129,9 +142,11 @@ def _read_openblas_core(root: Path) -> str | None:
 
 
 def kernel_report() -> str:
-    """One line on the kernels in force, for results files and ``stiffrl bench``: the OpenBLAS core
-    and each torch-side switch, e.g. ``openblas Haswell; MKL_CBWR=AVX2; ATEN_CPU_CAPABILITY=avx2;
-    ONEDNN_MAX_CPU_ISA=AVX2``; ``native`` for a switch left unset."""
+    """One line on the CPU and the kernels in force, for results files and ``stiffrl bench``: the
+    OpenBLAS core and each torch-side switch, e.g. ``openblas Haswell; MKL_CBWR=AVX2;
+    ATEN_CPU_CAPABILITY=avx2; ONEDNN_MAX_CPU_ISA=AVX2; cpu Intel(R) Xeon(R) Processor, AVX-512``;
+    ``native`` for a switch left unset."""
     parts = [f"openblas {openblas_core() or 'unknown'}"]
     parts += [f"{k}={os.environ.get(k, 'native')}" for k in PINS if k != "OPENBLAS_CORETYPE"]
+    parts.append(f"cpu {cpu_model()}")
     return "; ".join(parts)

@@ -13,7 +13,7 @@ from pathlib import Path
 
 import pytest
 
-from stiffrl.reproducible import OPT_OUT, PINS, cpu_flags, kernel_report, openblas_core, pins_for
+from stiffrl.reproducible import OPT_OUT, PINS, cpu_flags, cpu_model, kernel_report, openblas_core, pins_for
 
 AVX2 = frozenset({"sse2", "avx", "avx2", "fma"})
 
@@ -79,7 +79,7 @@ def test_importing_stiffrl_first_pins_openblas_and_the_children_inherit_it() -> 
 
 def test_kernel_report_names_every_switch() -> None:
     report = kernel_report()
-    assert report.startswith("openblas ")
+    assert report.startswith("openblas ") and report.endswith(f"; cpu {cpu_model()}")
     for k in PINS:
         if k != "OPENBLAS_CORETYPE":
             assert f"{k}=" in report
@@ -107,3 +107,13 @@ def test_a_process_that_loaded_numpy_and_torch_first_hands_its_own_kernels_to_it
     assert got["child"] == got["mine"]
     if got["mine"][0] is not None:
         assert got["env"] == got["mine"][0]
+
+
+def test_cpu_model_names_the_widest_vector_extension(tmp_path: Path) -> None:
+    info = tmp_path / "cpuinfo"
+    info.write_text("model name\t: Some CPU\nflags\t\t: sse2 avx avx2 fma avx512f\n")
+    assert cpu_model(info) == "Some CPU, AVX-512"
+    info.write_text("model name\t: Other CPU\nflags\t\t: sse2 avx avx2 fma\n")
+    assert cpu_model(info) == "Other CPU, AVX2"
+    info.write_text("model name\t: Old CPU\nflags\t\t: sse2\n")
+    assert cpu_model(info) == "Old CPU"
