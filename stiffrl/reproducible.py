@@ -15,7 +15,9 @@ the AVX2 machines that measured this repository's results.
 reproducibility), ``ATEN_CPU_CAPABILITY`` and ``ONEDNN_MAX_CPU_ISA``. ``stiffrl/__init__.py`` calls
 it first, so any program that imports stiffrl before numpy and torch — the ``stiffrl`` command, its
 worker processes (which inherit the environment), Ray's workers — runs the pinned kernels. A value
-already in the environment wins; ``STIFFRL_NATIVE_KERNELS=1`` turns the pinning off. It applies only
+already in the environment wins; ``STIFFRL_NATIVE_KERNELS=1`` turns the pinning off (and is set for
+the workers of a program that had loaded numpy or torch before stiffrl, so that they compute as it
+does). It applies only
 where the pinned kernels can run (x86-64 with AVX2 and FMA); elsewhere the libraries keep their
 choice and results may differ from the recorded ones in the last bits (and then in trajectories).
 :func:`kernel_report` says what is in force; results and training files record it
@@ -84,23 +86,19 @@ def pins_for(environ: Mapping[str, str], machine: str, flags: frozenset[str]) ->
 def pin_cpu_kernels(environ: MutableMapping[str, str] = os.environ) -> dict[str, str]:
     """Set the kernel switches in ``environ`` (:func:`pins_for`); returns what it set.
 
-    A library loaded before this call has chosen its kernels already: for it the switch is set to
-    that choice instead (numpy's OpenBLAS core, torch's ATen capability), so that the worker
-    processes, which inherit ``environ``, compute as this process does; its results may then differ
-    from the recorded ones in the last bits, and :func:`kernel_report` shows it.
+    A library loaded before this call has chosen its kernels already; its switches are left unset
+    and :data:`OPT_OUT` is set to 1, so that the worker processes (which inherit ``environ``) keep the
+    libraries' choice too and compute as this process does. Its results may then differ from the
+    recorded ones in the last bits; :func:`kernel_report` shows it.
     """
     pins = pins_for(environ, platform.machine(), cpu_flags())
-    if "numpy" in sys.modules and "OPENBLAS_CORETYPE" not in environ:
-        core = openblas_core()
-        pins.pop("OPENBLAS_CORETYPE", None)
-        if core:
-            pins["OPENBLAS_CORETYPE"] = core
-    if "torch" in sys.modules:
-        for k in ("MKL_CBWR", "ATEN_CPU_CAPABILITY", "ONEDNN_MAX_CPU_ISA"):
-            pins.pop(k, None)
-        if "ATEN_CPU_CAPABILITY" not in environ:
-            capability = sys.modules["torch"].backends.cpu.get_cpu_capability()
-            pins["ATEN_CPU_CAPABILITY"] = str(capability).lower()
+    loaded = {"OPENBLAS_CORETYPE": "numpy", "MKL_CBWR": "torch", "ATEN_CPU_CAPABILITY": "torch",
+              "ONEDNN_MAX_CPU_ISA": "torch"}  # fmt: skip
+    held = [k for k in pins if loaded[k] in sys.modules]
+    for k in held:
+        del pins[k]
+    if held:
+        pins[OPT_OUT] = "1"
     environ.update(pins)
     return pins
 

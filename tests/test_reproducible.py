@@ -96,7 +96,7 @@ code = "import stiffrl, numpy, torch, json; from stiffrl.reproducible import ope
 grandchild = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
 print(json.dumps({"mine": [openblas_core(), torch.backends.cpu.get_cpu_capability()],
                   "child": json.loads(grandchild.stdout),
-                  "env": os.environ.get("OPENBLAS_CORETYPE")}))
+                  "env": {k: os.environ.get(k) for k in ("OPENBLAS_CORETYPE", "STIFFRL_NATIVE_KERNELS")}}))
 """
 
 
@@ -105,8 +105,8 @@ def test_a_process_that_loaded_numpy_and_torch_first_hands_its_own_kernels_to_it
     does, so ``--workers 1`` and ``2`` still agree."""
     got = _child(PRELOADED)
     assert got["child"] == got["mine"]
-    if got["mine"][0] is not None:
-        assert got["env"] == got["mine"][0]
+    if pins_for({}, platform.machine(), cpu_flags()):  # where stiffrl would have pinned
+        assert got["env"] == {"OPENBLAS_CORETYPE": None, OPT_OUT: "1"}
 
 
 def test_cpu_model_names_the_widest_vector_extension(tmp_path: Path) -> None:
