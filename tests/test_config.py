@@ -84,6 +84,22 @@ def test_the_default_learns_from_pipelined_rounds_and_the_old_loop_stays_reprodu
         assert (dqn.actors, dqn.pipeline, dqn.gamma) == (1, False, 0.99), name
 
 
+def test_the_faithful_task_is_the_zone_file_where_it_was_measured() -> None:
+    """tasks/peg-faithful.yaml is benchmarks/penetration/peg-zones-approach10x2-deep.yaml (whose
+    every-tick audits docs/physics.md reports) but for its name and description, and tasks/peg.yaml
+    but for its physics: a policy trained on the default runs on it."""
+    faithful = load_task(TASKS / "peg-faithful.yaml").model_dump(mode="json")
+    measured = load_task(
+        TASKS.parent / "benchmarks" / "penetration" / "peg-zones-approach10x2-deep.yaml"
+    ).model_dump(mode="json")
+    default = load_task(TASKS / "peg.yaml").model_dump(mode="json")
+    for t in (faithful, measured, default):
+        t.pop("name"), t.pop("description")
+    assert faithful == measured
+    assert faithful["physics"]["substep_zones"] is not None and default["physics"]["substep_zones"] is None
+    assert {**faithful, "physics": None} == {**default, "physics": None}
+
+
 def test_peg_task_values() -> None:
     t = load_task(TASKS / "peg-paper-kr50.yaml")  # the paper's K_r = 50 (the default before issue 15)
     assert t.geometry.clearance_m == pytest.approx(20e-6, abs=1e-12)
