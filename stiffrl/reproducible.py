@@ -5,21 +5,22 @@ On a CPU with AVX-512 they take other kernels than on one with AVX2 alone, and t
 differently in the last bit: the 1 kHz loop's BLAS products and LAPACK solve (the admittance update,
 the IK step) drift apart by an ulp, a contact-rich episode turns that into another trajectory, and
 the learner's updates into another policy. Measured (docs/results.md, "Reproducibility across
-machines"): on an AVX-512 machine 4 of the 36 fingerprinted episodes of
-``benchmarks/trace_hashes.py`` changed and ``stiffrl train tasks/peg.yaml --seed 1`` learnt another
-run; with the kernels pinned to the AVX2 ones, every fingerprint and the run were those recorded on
-the AVX2 machines that measured this repository's results.
+machines"): on an AVX-512 machine all 4 fingerprinted episodes of ``benchmarks/trace_hashes.py``
+changed and ``stiffrl train tasks/peg.yaml --seed 1`` learnt another run from episode 0; with the
+kernels pinned to the AVX2 ones every fingerprint was the one recorded before, and the training run
+was, column for column, the one an AVX2-only CPU computes (emulated by the libraries' own switches).
 
 :func:`pin_cpu_kernels` sets the libraries' own switches, before they load: ``OPENBLAS_CORETYPE``
 (read when OpenBLAS loads, i.e. at numpy's import), ``MKL_CBWR`` (MKL's conditional numerical
 reproducibility), ``ATEN_CPU_CAPABILITY`` and ``ONEDNN_MAX_CPU_ISA``. ``stiffrl/__init__.py`` calls
 it first, so any program that imports stiffrl before numpy and torch — the ``stiffrl`` command, its
-worker processes (which inherit the environment), Ray's workers — runs the pinned kernels. A value
+worker processes (which inherit the environment), a local Ray instance's workers — runs the pinned
+kernels (a Ray cluster's nodes need the same variables in their own environment). A value
 already in the environment wins; ``STIFFRL_NATIVE_KERNELS=1`` turns the pinning off (and is set for
 the workers of a program that had loaded numpy or torch before stiffrl, so that they compute as it
-does). It applies only
-where the pinned kernels can run (x86-64 with AVX2 and FMA); elsewhere the libraries keep their
-choice and results may differ from the recorded ones in the last bits (and then in trajectories).
+does). It applies only where the pinned kernels can run (x86-64 with AVX2 and FMA); elsewhere the
+libraries keep their choice and results may differ from the recorded ones in the last bits (and
+then in trajectories).
 :func:`kernel_report` says what is in force; results and training files record it
 (``cpu_kernels``).
 
