@@ -11,6 +11,9 @@ its own and is part of the Ray row's wall time, as it is in ``--backend ray`` wi
 
 from __future__ import annotations
 
+import stiffrl  # noqa: F401 - first, before numpy and torch: it pins their CPU kernels (stiffrl/reproducible.py)
+
+# isort: split
 import argparse
 import json
 import time

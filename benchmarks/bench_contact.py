@@ -11,6 +11,9 @@ Run one at a time on an idle core: the numbers are wall-clock times.
 
 from __future__ import annotations
 
+import stiffrl  # noqa: F401 - first, before numpy and torch: it pins their CPU kernels (stiffrl/reproducible.py)
+
+# isort: split
 import argparse
 import dataclasses
 import math

@@ -5,6 +5,9 @@ Run: ``python benchmarks/bench_control.py``. Prints µs per call (best of 5 repe
 
 from __future__ import annotations
 
+import stiffrl  # noqa: F401 - first, before numpy and torch: it pins their CPU kernels (stiffrl/reproducible.py)
+
+# isort: split
 import math
 import timeit
 

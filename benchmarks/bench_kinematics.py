@@ -7,6 +7,9 @@ shared and slower runs only measure the neighbours).
 
 from __future__ import annotations
 
+import stiffrl  # noqa: F401 - first, before numpy and torch: it pins their CPU kernels (stiffrl/reproducible.py)
+
+# isort: split
 import argparse
 import math
 import timeit

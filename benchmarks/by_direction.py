@@ -14,6 +14,9 @@ from the episode's start to inserted (every success has one).
 
 from __future__ import annotations
 
+import stiffrl  # noqa: F401 - first, before numpy and torch: it pins their CPU kernels (stiffrl/reproducible.py)
+
+# isort: split
 import argparse
 import math
 import sys

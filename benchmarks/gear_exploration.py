@@ -13,6 +13,9 @@ seeds of ``--seed``; the same seed gives the same table.
 
 from __future__ import annotations
 
+import stiffrl  # noqa: F401 - first, before numpy and torch: it pins their CPU kernels (stiffrl/reproducible.py)
+
+# isort: split
 import argparse
 import multiprocessing as mp
 from collections import Counter

@@ -14,6 +14,9 @@ max, episodes above ``--limit-n``) and the action at the step of each episode's 
 
 from __future__ import annotations
 
+import stiffrl  # noqa: F401 - first, before numpy and torch: it pins their CPU kernels (stiffrl/reproducible.py)
+
+# isort: split
 import argparse
 import multiprocessing as mp
 from collections import Counter

@@ -8,6 +8,9 @@ records) with a fresh narrow-phase query at the bodies' present poses (``getClos
 Usage: python benchmarks/gear_penetration.py TASK SEED[,SEED...]   (one JSON line per episode)
 """
 
+import stiffrl  # noqa: F401 - first, before numpy and torch: it pins their CPU kernels (stiffrl/reproducible.py)
+
+# isort: split
 import json
 import sys
 

@@ -13,6 +13,9 @@ harmless to repeat: nothing is stepped. Run on an idle core: these are wall-cloc
 
 from __future__ import annotations
 
+import stiffrl  # noqa: F401 - first, before numpy and torch: it pins their CPU kernels (stiffrl/reproducible.py)
+
+# isort: split
 import argparse
 import statistics
 import timeit

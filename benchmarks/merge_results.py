@@ -7,6 +7,9 @@ seeds. Used for the README's gear numbers, which were run as 5-episode batches (
 Usage: python benchmarks/merge_results.py OUT.h5 IN.h5 [IN.h5 ...]
 """
 
+import stiffrl  # noqa: F401 - first, before numpy and torch: it pins their CPU kernels (stiffrl/reproducible.py)
+
+# isort: split
 import json
 import math
 import statistics

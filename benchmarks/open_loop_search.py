@@ -16,6 +16,9 @@ What it measures: how much of the grid a policy can insert without using the for
 
 from __future__ import annotations
 
+import stiffrl  # noqa: F401 - first, before numpy and torch: it pins their CPU kernels (stiffrl/reproducible.py)
+
+# isort: split
 import argparse
 import multiprocessing as mp
 from pathlib import Path

@@ -5,6 +5,9 @@ at every tick with contact, compares Bullet's deepest contactDistance with the o
 from the poses (stiffrl.sim.contact.peg_hole_overlap_m). Usage: python benchmarks/penetration_check.py
 """
 
+import stiffrl  # noqa: F401 - first, before numpy and torch: it pins their CPU kernels (stiffrl/reproducible.py)
+
+# isort: split
 import numpy as np
 import pybullet as p
 

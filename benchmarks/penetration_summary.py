@@ -11,11 +11,15 @@ here runs the simulator.
 
 from __future__ import annotations
 
+import stiffrl  # noqa: F401 - first, before numpy and torch: it pins their CPU kernels (stiffrl/reproducible.py)
+
+# isort: split
 import argparse
+import sys
 
 import numpy as np
 
-from stiffrl.io.results import read_results
+from stiffrl.io.results import ResultsFileError, read_results
 
 
 def summary_line(path: str, over_um: float) -> str:
@@ -45,7 +49,11 @@ def main() -> None:
     ap.add_argument("--over", type=float, default=5.0, help="count the episodes above this overlap (µm)")
     args = ap.parse_args()
     for path in args.files:
-        print(summary_line(path, args.over))
+        try:
+            print(summary_line(path, args.over))
+        except ResultsFileError as exc:
+            print(exc, file=sys.stderr)
+            sys.exit(2)
 
 
 if __name__ == "__main__":

@@ -9,6 +9,9 @@ Columns: episodes, success, execution time mean / median, search / insertion mea
 
 from __future__ import annotations
 
+import stiffrl  # noqa: F401 - first, before numpy and torch: it pins their CPU kernels (stiffrl/reproducible.py)
+
+# isort: split
 import json
 import sys
 from pathlib import Path

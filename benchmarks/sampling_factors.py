@@ -15,6 +15,9 @@ Markdown table (one row per variant, one column group per period).
 
 from __future__ import annotations
 
+import stiffrl  # noqa: F401 - first, before numpy and torch: it pins their CPU kernels (stiffrl/reproducible.py)
+
+# isort: split
 import argparse
 import json
 import re

@@ -9,6 +9,9 @@ of joint 2's torque, each minus its 50 ms moving mean (the study's ripple).
 
 from __future__ import annotations
 
+import stiffrl  # noqa: F401 - first, before numpy and torch: it pins their CPU kernels (stiffrl/reproducible.py)
+
+# isort: split
 import argparse
 import sys
 from pathlib import Path

@@ -14,6 +14,9 @@ greedy policy runs the task's ``eval_episodes`` held-out episodes (evaluation se
 
 from __future__ import annotations
 
+import stiffrl  # noqa: F401 - first, before numpy and torch: it pins their CPU kernels (stiffrl/reproducible.py)
+
+# isort: split
 import argparse
 import json
 import time

@@ -15,6 +15,9 @@ it and against the scale the observation divides it by.
 
 from __future__ import annotations
 
+import stiffrl  # noqa: F401 - first, before numpy and torch: it pins their CPU kernels (stiffrl/reproducible.py)
+
+# isort: split
 import argparse
 from pathlib import Path
 

@@ -15,6 +15,9 @@ Sweep files written before stiffrl recorded ``end_tip_mm`` are refused with one 
 
 from __future__ import annotations
 
+import stiffrl  # noqa: F401 - first, before numpy and torch: it pins their CPU kernels (stiffrl/reproducible.py)
+
+# isort: split
 import argparse
 import math
 import sys

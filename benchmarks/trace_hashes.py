@@ -15,6 +15,9 @@ clock; the file's key was ``tasks/gear.yaml`` before, the same episode), and a r
 
 from __future__ import annotations
 
+import stiffrl  # noqa: F401 - first, before numpy and torch: it pins their CPU kernels (stiffrl/reproducible.py)
+
+# isort: split
 import argparse
 import json
 import sys

@@ -12,6 +12,9 @@ out on the tooth face. Logs written before the ``reached`` column existed print 
 
 from __future__ import annotations
 
+import stiffrl  # noqa: F401 - first, before numpy and torch: it pins their CPU kernels (stiffrl/reproducible.py)
+
+# isort: split
 import argparse
 import json
 from pathlib import Path
