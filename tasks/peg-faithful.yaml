@@ -7,11 +7,13 @@
 # peak force within noise of tasks/peg.yaml's. The price: 1.4× real time per CPU second against 4.4×
 # (docs/physics.md, "Where the zones' time goes"), so tasks/peg.yaml keeps the plain step for training
 # and this file is for evaluating what a policy does to the part: a policy trained on tasks/peg.yaml
-# runs on it (the same state, actions and episodes). It is benchmarks/penetration/peg-zones-mouth10.yaml
+# runs on it (the same state, actions and episodes). It is benchmarks/penetration/peg-zones-mouth10-ce30.yaml
 # but for the name (tested): peg-zones-approach10x2-deep.yaml, where the figures above were measured,
-# with the mouth zone 1.0 mm wide instead of 0.6, after a policy trained later left 5.9 and 7.5 µm just
-# outside the narrower band (docs/physics.md, "Checked on policies the zones were not tuned on"). Not
-# every policy stays under 5 µm: one of the three checked left 9.9 µm in one episode of 100.
+# with the mouth zone 1.0 mm wide instead of 0.6 and a chamfer-end zone, after two policies trained
+# later left 7.5 µm just outside the narrower band and 9.9 µm at a 4° chamfer-end release; with both,
+# those policies and the oracle stay under 4.4 µm in all six 100-episode rows (docs/physics.md,
+# "Checked on policies the zones were not tuned on"). A zone is a measured mechanism, not a guarantee:
+# audit a new policy (`--penetration-audit`).
 extends: peg.yaml
 name: peg-faithful
 description: Peg-in-hole, 20 µm, as tasks/peg.yaml, with pose-scheduled sub-steps that keep the audited overlap under 5 µm at every tick.
@@ -24,5 +26,6 @@ physics:
   substep_zones:                    # assumption: all of it — where the 1 ms step was measured to let the part into the hole (docs/physics.md)
     mouth: {substeps: 10, band_mm: 1.0, above_mm: 0.1, below_mm: 0.3}     # the chamfer hopping on the rim and its end crossing the top face, and a tilted tip face leaning into the mouth
     approach: {substeps: 2, band_mm: 9.1, above_mm: 0.1, below_mm: 0.3}   # the tip face resting across the rim, out to where it stops overlapping the bore
+    chamfer_end: {substeps: 30, above_mm: 0.1, below_mm: 0.1}             # a strongly tilted part's chamfer end crossing the top face
     touchdown: {substeps: 3, height_mm: 0.05}                             # the landing on the top face
     bore: {substeps: 4, depth_mm: 10.5, min_tilt_deg: 0.02}               # a tilted part straightening in the bore

@@ -85,13 +85,13 @@ def test_the_default_learns_from_pipelined_rounds_and_the_old_loop_stays_reprodu
 
 
 def test_the_faithful_task_is_the_zone_file_where_it_was_measured() -> None:
-    """tasks/peg-faithful.yaml is benchmarks/penetration/peg-zones-mouth10.yaml (whose every-tick
+    """tasks/peg-faithful.yaml is benchmarks/penetration/peg-zones-mouth10-ce30.yaml (whose every-tick
     audits docs/physics.md reports) but for its name and description, and tasks/peg.yaml but for its
     physics: a policy trained on the default runs on it."""
     faithful = load_task(TASKS / "peg-faithful.yaml").model_dump(mode="json")
-    measured = load_task(TASKS.parent / "benchmarks" / "penetration" / "peg-zones-mouth10.yaml").model_dump(
-        mode="json"
-    )
+    measured = load_task(
+        TASKS.parent / "benchmarks" / "penetration" / "peg-zones-mouth10-ce30.yaml"
+    ).model_dump(mode="json")
     default = load_task(TASKS / "peg.yaml").model_dump(mode="json")
     for t in (faithful, measured, default):
         t.pop("name"), t.pop("description")

@@ -3,7 +3,7 @@
 # pinned kernels), two 2° episodes of 100 left 5.91 and 7.49 µm, the tip 1.10–1.18 mm from the axis and
 # the part tilted 0.65–1.30°: just outside the 0.6 mm band (rim radius 0.51 + 0.6 = 1.11 mm), in the
 # approach zone's 2 sub-steps. With 1.0 mm they read 2.25 and 1.25 µm (issue 16, session 14;
-# docs/physics.md). tasks/peg-faithful.yaml is this file but for its name (tested).
+# docs/physics.md). tasks/peg-faithful.yaml is peg-zones-mouth10-ce30.yaml, which adds a chamfer-end zone.
 extends: peg-zones-approach10x2-deep.yaml
 name: peg-zones-mouth10
 physics:
