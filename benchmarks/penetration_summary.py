@@ -19,6 +19,8 @@ import sys
 
 import numpy as np
 
+from stiffrl.analysis import task_of
+from stiffrl.config import TaskError
 from stiffrl.io.results import ResultsFileError, read_results
 
 
@@ -30,8 +32,8 @@ def summary_line(path: str, over_um: float) -> str:
     times = [x["execution_time_s"] for x in s if x["success"] and x["execution_time_s"] is not None]
     sub = [x["substep_ticks"] for x in s if x.get("substep_ticks") is not None]
     worst = [(i, pen[i]) for i in np.argsort(pen)[::-1] if pen[i] > over_um]
-    audit = r.attrs.get("task_yaml", "")
-    mode = "every tick" if "every_tick" in str(audit) else "sampled"
+    audited = task_of(r.attrs, path).diagnostics.penetration_check == "every_tick"
+    mode = "every tick" if audited else "sampled"
     return (
         f"{path}: {len(s)} episodes, success {100 * np.mean([x['success'] for x in s]):.0f} %, "
         f"mean time {np.mean(times) if times else float('nan'):.3f} s, "
@@ -51,7 +53,7 @@ def main() -> None:
     for path in args.files:
         try:
             print(summary_line(path, args.over))
-        except ResultsFileError as exc:
+        except (ResultsFileError, TaskError) as exc:
             print(exc, file=sys.stderr)
             sys.exit(2)
 

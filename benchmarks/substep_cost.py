@@ -54,8 +54,9 @@ def main() -> None:
                 while not done:
                     obs, _, term, trunc, info = env.step(policy.act(obs, info))
                     done = term or trunc
-                cpu[t] += time.process_time() - c0
-                rtf[t].append(env.episode.t / (time.process_time() - c0))
+                spent = time.process_time() - c0
+                cpu[t] += spent
+                rtf[t].append(env.episode.t / spent)
                 sub[t].append(env.episode.summary.substep_ticks or 0)
     for t in args.tasks:
         print(

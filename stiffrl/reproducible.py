@@ -30,6 +30,7 @@ This module imports nothing beyond the standard library: it runs before numpy.
 from __future__ import annotations
 
 import ctypes
+import functools
 import os
 import platform
 import sys
@@ -43,6 +44,8 @@ PINS: dict[str, str] = {
     "ATEN_CPU_CAPABILITY": "avx2",
     "ONEDNN_MAX_CPU_ISA": "AVX2",
 }
+#: The library that reads each switch when it loads (after that, setting it changes nothing).
+READ_BY: dict[str, str] = {k: "numpy" if k == "OPENBLAS_CORETYPE" else "torch" for k in PINS}
 #: Set to 1 to keep the libraries' own kernel choice.
 OPT_OUT = "STIFFRL_NATIVE_KERNELS"
 #: CPU features the pinned kernels need.
@@ -93,9 +96,7 @@ def pin_cpu_kernels(environ: MutableMapping[str, str] = os.environ) -> dict[str,
     recorded ones in the last bits; :func:`kernel_report` shows it.
     """
     pins = pins_for(environ, platform.machine(), cpu_flags())
-    loaded = {"OPENBLAS_CORETYPE": "numpy", "MKL_CBWR": "torch", "ATEN_CPU_CAPABILITY": "torch",
-              "ONEDNN_MAX_CPU_ISA": "torch"}  # fmt: skip
-    held = [k for k in pins if loaded[k] in sys.modules]
+    held = [k for k in pins if READ_BY[k] in sys.modules]
     for k in held:
         del pins[k]
     if held:
@@ -104,20 +105,16 @@ def pin_cpu_kernels(environ: MutableMapping[str, str] = os.environ) -> dict[str,
     return pins
 
 
-_core: list[str | None] = []  # openblas_core's answer, once numpy is loaded (it cannot change)
-
-
 def openblas_core() -> str | None:
     """The kernel family numpy's OpenBLAS runs (e.g. ``Haswell``, ``SkylakeX``), or ``None`` where
     numpy is not loaded or its BLAS is not a recognisable OpenBLAS."""
     numpy = sys.modules.get("numpy")
     if numpy is None or not getattr(numpy, "__file__", None):
         return None
-    if not _core:
-        _core.append(_read_openblas_core(Path(numpy.__file__).parent))
-    return _core[0]
+    return _read_openblas_core(Path(numpy.__file__).parent)
 
 
+@functools.cache  # once per process: the loaded library's kernels cannot change
 def _read_openblas_core(root: Path) -> str | None:
     candidates = sorted((root.parent / "numpy.libs").glob("*openblas*")) + sorted(
         root.glob("**/*openblas*.so*")
