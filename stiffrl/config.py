@@ -762,6 +762,22 @@ class AgentConfig(_Model):
     period_ms: PositiveFloat = 20.0
 
 
+class FocusConfig(_Model):
+    """``dqn.focus``: training episodes drawn where the learner fails (not the paper's).
+
+    The training distribution's hole-error square is cut into ``bins`` × ``bins`` cells; a
+    ``fraction`` of the training episodes draws its error uniformly within a cell chosen with
+    probability proportional to the cell's failure rate over its last ``window`` training episodes
+    ((failures + 1) / (episodes + 2), so an unseen cell counts as 1/2) — prioritised sampling of
+    the task's own distribution in the space of the unobserved hole error. The other episodes, and
+    every held-out evaluation, draw from the task's distribution as before.
+    """
+
+    fraction: FiniteFloat = Field(0.5, gt=0, le=1)
+    bins: int = Field(7, ge=1, le=50)
+    window: int = Field(20, ge=1)
+
+
 class DQNConfig(_Model):
     """DQN hyperparameters (DESIGN §5)."""
 
@@ -826,6 +842,27 @@ class DQNConfig(_Model):
         ),
     )
 
+    average_tau: FiniteFloat | None = Field(
+        None,
+        gt=0,
+        le=1,
+        description=(
+            "not the paper's: the greedy policy (held-out evaluations, best.pt, snapshots) is an "
+            "exponential moving average of the online network's weights, θ̄ ← θ̄ + τ (θ − θ̄) after "
+            "every gradient step (Polyak averaging); exploration and learning use the online network "
+            "as before, so the training episodes are unchanged. null: the online network itself"
+        ),
+    )
+
+    focus: FocusConfig | None = Field(
+        None,
+        description=(
+            "not the paper's: a fraction of the training episodes draws its hole error where recent "
+            "training episodes failed (FocusConfig); needs actors ≥ 2 and a square "
+            "initial.hole_error; null: every training episode draws from the task's distribution"
+        ),
+    )
+
     keep_snapshots: bool = Field(
         False,
         description=(
@@ -844,6 +881,8 @@ class DQNConfig(_Model):
             )
         if self.demo_every and self.actors < 2:
             raise ValueError("demo_every needs actors ≥ 2 (the demonstrations are actor episodes)")
+        if self.focus is not None and self.actors < 2:
+            raise ValueError("focus needs actors ≥ 2 (the focused draws are made per round of actors)")
         return self
 
     def is_demo(self, index: int) -> bool:
@@ -1051,6 +1090,11 @@ class Task(_Model):
                 )
         if self.spiral.stiffness not in self.stiffness.matrices:
             raise ValueError(f"spiral.stiffness: no matrix named {self.spiral.stiffness!r}")
+        if self.dqn.focus is not None and self.initial.hole_error.distribution != "square":
+            raise ValueError(
+                "dqn.focus: needs initial.hole_error with distribution square (its cells cut the square), "
+                f"not {self.initial.hole_error.distribution!r}"
+            )
         if self.physics.substep_zones is not None and self.geometry.kind != "peg_in_hole":
             raise ValueError(
                 "physics.substep_zones: zones are defined for peg_in_hole geometry, "

@@ -321,6 +321,12 @@ class DQNAgent:
         self.q_target = QNetwork(self.obs_dim, self.n_actions, cfg.hidden).to(self.device)
         self.q_target.load_state_dict(self.q.state_dict())
         self.q_target.requires_grad_(False)
+        # dqn.average_tau: the Polyak-averaged copy that acts greedily (evaluations, policy files)
+        self.q_avg: QNetwork | None = None
+        if cfg.average_tau is not None:
+            self.q_avg = QNetwork(self.obs_dim, self.n_actions, cfg.hidden).to(self.device)
+            self.q_avg.load_state_dict(self.q.state_dict())
+            self.q_avg.requires_grad_(False)
         # foreach: one fused kernel per op over all parameters (≈10 % faster per step on the CPU here).
         self.optimizer = torch.optim.Adam(self.q.parameters(), lr=cfg.learning_rate, foreach=True)
         self.buffer = ReplayBuffer(cfg.buffer_size, self.obs_dim)
@@ -335,23 +341,30 @@ class DQNAgent:
         self._gamma_n = float(cfg.gamma) ** cfg.n_step
 
     # ------------------------------------------------------------------------------ acting
+    @property
+    def greedy_net(self) -> QNetwork:
+        """The network of the greedy policy: the Polyak average (``dqn.average_tau``) or the online one."""
+        return self.q_avg if self.q_avg is not None else self.q
+
     def _obs_tensor(self, obs: np.ndarray) -> torch.Tensor:
         return torch.as_tensor(np.asarray(obs, dtype=np.float32), device=self.device)
 
     def q_values(self, obs: np.ndarray) -> np.ndarray:
-        """Q(s, ·) of the online network: ``(n_actions,)`` for one observation, ``(n, n_actions)`` for n."""
+        """Q(s, ·) of :attr:`greedy_net`: ``(n_actions,)`` for one observation, ``(n, n_actions)`` for n."""
         with torch.no_grad():
-            return self.q(self._obs_tensor(obs)).cpu().numpy()
+            return self.greedy_net(self._obs_tensor(obs)).cpu().numpy()
 
     def act(self, obs: np.ndarray, greedy: bool = False) -> int:
         """An action for ``obs``: argmax Q, or (unless ``greedy``) uniform random with probability ε.
 
         The greedy path draws no random numbers, so evaluations never perturb the training stream.
+        It acts with :attr:`greedy_net`; the ε-greedy path with the online network.
         """
         if not greedy and self.rng.random() < self.epsilon:
             return int(self.rng.integers(self.n_actions))
+        net = self.greedy_net if greedy else self.q
         with torch.no_grad():
-            return int(torch.argmax(self.q(self._obs_tensor(obs))).item())
+            return int(torch.argmax(net(self._obs_tensor(obs))).item())
 
     # ----------------------------------------------------------------------------- learning
     def observe(
@@ -421,6 +434,10 @@ class DQNAgent:
         if cfg.grad_clip is not None:
             nn.utils.clip_grad_norm_(self.q.parameters(), cfg.grad_clip)
         self.optimizer.step()
+        if self.q_avg is not None:
+            with torch.no_grad():
+                avg = list(self.q_avg.parameters())
+                torch._foreach_lerp_(avg, [p.detach() for p in self.q.parameters()], float(cfg.average_tau))
         self.grad_steps += 1
         if self.grad_steps % cfg.target_sync_steps == 0:
             self.q_target.load_state_dict(self.q.state_dict())
@@ -449,6 +466,7 @@ class DQNAgent:
             "config": self.cfg.model_dump(mode="json"),
             "q": {k: v.detach().cpu().clone() for k, v in self.q.state_dict().items()},
             "q_target": {k: v.detach().cpu().clone() for k, v in self.q_target.state_dict().items()},
+            "q_avg": _weights(self.q_avg) if self.q_avg is not None else None,
             "optimizer": _cpu_copy(self.optimizer.state_dict()),
             "buffer": self.buffer.state_dict() if include_buffer else None,
             "epsilon": self.epsilon,
@@ -477,6 +495,10 @@ class DQNAgent:
             raise ValueError(f"agent state was trained with another DQN configuration ({diff})")
         self.q.load_state_dict(state["q"])
         self.q_target.load_state_dict(state["q_target"])
+        if self.q_avg is not None:
+            if state.get("q_avg") is None:
+                raise ValueError("agent state has no averaged network (dqn.average_tau)")
+            self.q_avg.load_state_dict(state["q_avg"])
         self.optimizer.load_state_dict(copy.deepcopy(state["optimizer"]))
         if state["buffer"] is not None:
             self.buffer.load_state_dict(state["buffer"])
@@ -583,7 +605,7 @@ def _check_plain(value: Any, where: str) -> Any:
 
 
 def save_policy(path: str | Path, agent: DQNAgent, meta: Mapping[str, Any] | None = None) -> None:
-    """Write the greedy policy (the online network) to ``path`` atomically.
+    """Write the greedy policy (:attr:`DQNAgent.greedy_net`) to ``path`` atomically.
 
     The file is a dict of tensors and plain values: ``format`` ("stiffrl-policy"), ``version`` (1),
     ``obs_dim``, ``n_actions``, ``hidden`` (list), ``activation`` ("relu"), ``weights`` (name →
@@ -592,7 +614,7 @@ def save_policy(path: str | Path, agent: DQNAgent, meta: Mapping[str, Any] | Non
 
     Args:
         path: the target file (``.pt`` by convention).
-        agent: the agent whose online network is saved.
+        agent: the agent whose greedy network is saved (the online one unless ``dqn.average_tau``).
         meta: plain metadata; ``task_name`` and ``normalisation`` are lifted to the top level.
 
     Raises:
@@ -601,19 +623,23 @@ def save_policy(path: str | Path, agent: DQNAgent, meta: Mapping[str, Any] | Non
     atomic_torch_save(_policy_data(agent, meta), path)
 
 
-def policy_bytes(agent: DQNAgent, meta: Mapping[str, Any] | None = None) -> bytes:
-    """The bytes :func:`save_policy` would write (for shipping a policy to workers without a file)."""
+def policy_bytes(agent: DQNAgent, meta: Mapping[str, Any] | None = None, *, online: bool = False) -> bytes:
+    """The bytes :func:`save_policy` would write (for shipping a policy to workers without a file);
+    ``online``: of the online network instead (the weights that training actors explore with)."""
     buf = io.BytesIO()
-    torch.save(_policy_data(agent, meta), buf)
+    torch.save(_policy_data(agent, meta, agent.q if online else agent.greedy_net), buf)
     return buf.getvalue()
 
 
-def _policy_data(agent: DQNAgent, meta: Mapping[str, Any] | None) -> dict[str, Any]:
+def _policy_data(
+    agent: DQNAgent, meta: Mapping[str, Any] | None, net: QNetwork | None = None
+) -> dict[str, Any]:
+    net = agent.greedy_net if net is None else net
     return {
         "format": POLICY_FORMAT,
         "version": POLICY_VERSION,
-        **_network_fields(agent.q),
-        "weights": _weights(agent.q),
+        **_network_fields(net),
+        "weights": _weights(net),
         **_meta_fields(meta),
     }
 

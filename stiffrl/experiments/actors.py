@@ -49,6 +49,7 @@ class ActorJob:
         epsilon: its exploration rate.
         policy: the round's network, as a policy file's bytes.
         demo: acted by the task's oracle instead (``dqn.demo_every``); ε and the network unused.
+        hole_error_mm: the episode's hole error (``dqn.focus``), or None: the env draws it.
     """
 
     seed: int
@@ -57,6 +58,7 @@ class ActorJob:
     epsilon: float
     policy: bytes
     demo: bool = False
+    hole_error_mm: tuple[float, float] | None = None
 
 
 @dataclass
@@ -118,7 +120,8 @@ def run_actor_episode(env: Any, greedy: _Greedy, job: ActorJob) -> ActorEpisode:
     rng = actor_rng(job.seed, job.index)
     n_actions = int(env.action_space.n)
     t0 = time.perf_counter()
-    obs, info = env.reset(seed=job.reset_seed)
+    options = None if job.hole_error_mm is None else {"hole_error_mm": list(job.hole_error_mm)}
+    obs, info = env.reset(seed=job.reset_seed, options=options)
     env_s = time.perf_counter() - t0
     demo = greedy.oracle(env.task) if job.demo else None
     if demo is not None:

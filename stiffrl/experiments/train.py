@@ -54,9 +54,10 @@ from stiffrl.agents.dqn import (
     save_policy,
 )
 from stiffrl.atomic import atomic_target, atomic_write_text
-from stiffrl.config import DQNConfig, Task, task_from_yaml_text
+from stiffrl.config import DQNConfig, HoleErrorDistribution, Task, task_from_yaml_text
 from stiffrl.experiments.actors import ActorEpisode, ActorJob, Collector, drain, epsilons, local_collector
 from stiffrl.experiments.backends import Backend, Work
+from stiffrl.experiments.focus import ERROR_COLUMNS, draw_focus, failure_rates
 from stiffrl.io.trainlog import TrainLog
 from stiffrl.reproducible import kernel_report
 
@@ -437,12 +438,44 @@ def _round_jobs(agent: DQNAgent, run: _Run, seed: int, start: int, weights: byte
     cfg = run.cfg
     n, ahead = _round_size(run, start), start - run.done
     eps = epsilons(agent.epsilon, cfg.epsilon_decay, cfg.epsilon_min, ahead + n)[ahead:]
+    errors = _focus_errors(run, seed, start, n)
     return [
         ActorJob(
-            seed, start + j, train_episode_seed(seed, start + j), eps[j], weights, cfg.is_demo(start + j)
+            seed,
+            start + j,
+            train_episode_seed(seed, start + j),
+            eps[j],
+            weights,
+            cfg.is_demo(start + j),
+            errors[j],
         )
         for j in range(n)
     ]
+
+
+def _focus_errors(run: _Run, seed: int, start: int, n: int) -> list[tuple[float, float] | None]:
+    """``dqn.focus``: the hole errors of the round's episodes (None: drawn by the task).
+
+    The failure rates count the training episodes up to episode ``start − actors``: those the log
+    holds whenever the round is made (after the learnt rounds, or one round stale with the
+    pipeline) and after a resume alike, so the draws never depend on when the round was made.
+    """
+    focus = run.cfg.focus
+    if focus is None or run.focus_distribution is None:
+        return [None] * n
+    eps = run.log.episodes()
+    cols = [eps.get(c) for c in ERROR_COLUMNS]
+    if cols[0] is None or cols[1] is None:
+        ex = ey = ok = np.empty(0)
+    else:
+        seen = eps["episode"] <= start - run.cfg.actors
+        ex, ey, ok = cols[0][seen], cols[1][seen], eps["success"][seen]
+    rates = failure_rates(focus, run.focus_distribution, ex, ey, ok)
+    out: list[tuple[float, float] | None] = []
+    for j in range(n):
+        e = draw_focus(focus, run.focus_distribution, seed, start + j, rates)
+        out.append(None if e is None else (e[0], e[1]))
+    return out
 
 
 def _train_round(
@@ -455,10 +488,10 @@ def _train_round(
 ) -> list[_Episode]:
     """One round of ``cfg.actors`` episodes: collect them with this round's weights, then learn from
     their transitions in episode order (:mod:`stiffrl.experiments.actors`)."""
-    jobs = _round_jobs(agent, run, seed, run.done, policy_bytes(agent))
+    jobs = _round_jobs(agent, run, seed, run.done, policy_bytes(agent, online=True))
     out = []
     for job, ep in zip(jobs, collect(jobs), strict=True):
-        out.append(_learn_episode(agent, ep, job.epsilon, run.clock, record_steps, episode_info))
+        out.append(_learn_episode(agent, ep, job, run.clock, record_steps, episode_info))
     return out
 
 
@@ -497,12 +530,11 @@ def _pipelined_round(
 
     def learn() -> Iterator[None]:
         for job, ep in zip(jobs, episodes, strict=True):
-            yield from _learn_episode_steps(
-                agent, ep, job.epsilon, run.clock, record_steps, episode_info, out
-            )
+            yield from _learn_episode_steps(agent, ep, job, run.clock, record_steps, episode_info, out)
             yield
 
-    weights = policy_bytes(agent)  # the next round acts with the weights from before this learning
+    # the next round acts with the (online) weights from before this learning
+    weights = policy_bytes(agent, online=True)
     start = run.done + len(jobs)
     if start < run.episodes:
         next_jobs = _round_jobs(agent, run, seed, start, weights)
@@ -522,27 +554,28 @@ LEARN_STEP = 32
 def _learn_episode(
     agent: DQNAgent,
     ep: ActorEpisode,
-    epsilon: float,
+    job: ActorJob,
     clock: _Clock,
     record_steps: bool,
     episode_info: Callable[[dict[str, Any]], dict[str, Any]] | None,
 ) -> _Episode:
     """The learner's side of one actor episode: every transition observed, then the episode ended."""
     out: list[_Episode] = []
-    drain(_learn_episode_steps(agent, ep, epsilon, clock, record_steps, episode_info, out))
+    drain(_learn_episode_steps(agent, ep, job, clock, record_steps, episode_info, out))
     return out[0]
 
 
 def _learn_episode_steps(
     agent: DQNAgent,
     ep: ActorEpisode,
-    epsilon: float,
+    job: ActorJob,
     clock: _Clock,
     record_steps: bool,
     episode_info: Callable[[dict[str, Any]], dict[str, Any]] | None,
     out: list[_Episode],
 ) -> Iterator[None]:
     """:func:`_learn_episode` in steps of :data:`LEARN_STEP` transitions; appends the row to ``out``."""
+    epsilon = job.epsilon
     assert agent.epsilon == epsilon, "the actors' ε schedule and the agent's diverged"
     t0 = time.perf_counter()
     losses = []
@@ -559,7 +592,9 @@ def _learn_episode_steps(
     clock.env += ep.env_s
     success, t_exec, extra = _outcome(ep.info, episode_info)
     if agent.cfg.demo_every:  # which episodes the oracle acted (dqn.demo_every)
-        extra = {**extra, "demo": float(agent.cfg.is_demo(ep.index))}
+        extra = {**extra, "demo": float(job.demo)}
+    if agent.cfg.focus is not None:  # which episodes drew a focused hole error (dqn.focus)
+        extra = {**extra, "focus": float(job.hole_error_mm is not None)}
     row = {
         "episode": ep.index + 1,
         "return": float(np.sum(ep.rewards)),
@@ -605,6 +640,7 @@ class _Run:
     clock: _Clock = field(default_factory=lambda: _Clock())
     done: int = 0
     actor_policy: bytes | None = None
+    focus_distribution: HoleErrorDistribution | None = None
 
     def resume(self) -> None:
         """Load ``latest.pt``; refuse it if the task, seed, configuration or seeds differ."""
@@ -758,6 +794,7 @@ def train(
     meta: Mapping[str, Any] | None = None,
     device: str = "cpu",
     collector: Collector | None = None,
+    focus_distribution: HoleErrorDistribution | None = None,
 ) -> TrainResult:
     """Train a DQN for ``episodes`` episodes (in total, counting earlier sessions when resuming).
 
@@ -793,6 +830,9 @@ def train(
             (the same episodes on several processes); None: one after another on the training env.
             With ``cfg.pipeline`` it also gets the learner's steps on the round before, to run
             while the episodes run.
+        focus_distribution: the task's hole-error distribution, which ``cfg.focus`` cuts into
+            cells (its envs must take the ``hole_error_mm`` reset option and report
+            ``info["hole_error_m"]``); needed with ``cfg.focus``.
 
     Returns:
         The run's :class:`TrainResult`.
@@ -821,6 +861,9 @@ def train(
         # ------------------------------------------------------------ seeding, agent, resume
         agent = DQNAgent(obs_dim, n_actions, cfg, seed, device=device)
         run = _Run(run_dir, task_name, seed, cfg, episodes, seeds, run_meta, agent, TrainLog(n_actions))
+        if cfg.focus is not None and focus_distribution is None:
+            raise TrainError("dqn.focus needs the task's hole-error distribution (focus_distribution)")
+        run.focus_distribution = focus_distribution
         if resume:
             run.resume()
         greedy = _greedy_evaluator(evaluator, eval_env, episode_info)
@@ -839,7 +882,8 @@ def train(
             collect = collector or local_collector(env)
             pipe = _Pipeline()
             if cfg.pipeline and run.actor_policy is None:
-                run.actor_policy = policy_bytes(agent)  # a fresh run: round 0 acts with the initial weights
+                # a fresh run: round 0 acts with the initial weights
+                run.actor_policy = policy_bytes(agent, online=True)
             while run.done < episodes:
                 if cfg.actors == 1:  # the classic loop: act with the latest weights at every step
                     batch = [
@@ -905,8 +949,9 @@ def _episode_columns(info: dict[str, Any]) -> dict[str, Any]:
 
     ``reached``: 0 no contact, 1 contact, 2 search done, 3 inserted (gear: on the tooth face), 4
     success. ``final_depth_mm``: the part's tip below the true hole's (shaft's) top at the end;
-    ``final_lateral_mm``: its distance from the true axis; ``mesh_error_deg`` (gear tasks): the yaw
-    left to the nearest meshing yaw.
+    ``final_lateral_mm``: its distance from the true axis; ``hole_error_x_mm``, ``hole_error_y_mm``:
+    the episode's hole error (true − believed hole; what ``dqn.focus`` counts failures by);
+    ``mesh_error_deg`` (gear tasks): the yaw left to the nearest meshing yaw.
     """
     nan = float("nan")
     marks = (
@@ -924,6 +969,9 @@ def _episode_columns(info: dict[str, Any]) -> dict[str, Any]:
         "final_depth_mm": nan if rel is None else -1e3 * float(rel[2]),
         "final_lateral_mm": nan if rel is None else 1e3 * math.hypot(float(rel[0]), float(rel[1])),
     }
+    err = info.get("hole_error_m")
+    cols[ERROR_COLUMNS[0]] = nan if err is None else 1e3 * float(err[0])
+    cols[ERROR_COLUMNS[1]] = nan if err is None else 1e3 * float(err[1])
     if "mesh_error_deg" in info:
         m = info["mesh_error_deg"]
         cols["mesh_error_deg"] = nan if m is None else float(m)
@@ -969,6 +1017,7 @@ def train_task(
         device=device,
         evaluator=evaluator,
         collector=collector,
+        focus_distribution=task.initial.hole_error if task.dqn.focus is not None else None,
     )
 
 

@@ -410,3 +410,76 @@ def test_bad_policy_files_raise_policy_file_error(tmp_path: Path, kind: str) -> 
     if kind == "code":  # and it would have run under an unrestricted load
         torch.load(path, weights_only=False)
         assert marker.exists()
+
+
+# ------------------------------------------------------------------------- Polyak averaging
+AVG = SMALL.model_copy(update={"average_tau": 0.25})
+
+
+def _params(net: torch.nn.Module) -> list[torch.Tensor]:
+    return [p.detach().clone() for p in net.parameters()]
+
+
+def test_the_averaged_network_follows_the_online_one_by_tau_per_gradient_step() -> None:
+    agent = DQNAgent(3, 4, AVG, 5)
+    assert agent.q_avg is not None and agent.greedy_net is agent.q_avg
+    assert all(torch.equal(a, b) for a, b in zip(_params(agent.q_avg), _params(agent.q), strict=True))
+    _fill(agent, 30)
+    assert agent.grad_steps > 0
+    before = _params(agent.q_avg)
+    agent.learn()
+    online = _params(agent.q)
+    for old, new, theta in zip(before, _params(agent.q_avg), online, strict=True):
+        torch.testing.assert_close(new, old + 0.25 * (theta - old), rtol=0, atol=1e-7)
+    assert any(not torch.equal(a, b) for a, b in zip(_params(agent.q_avg), online, strict=True))
+    # the greedy policy acts on the average, exploration on the online network
+    x = np.linspace(-2, 2, 3, dtype=np.float32)
+    with torch.no_grad():
+        qa = agent.q_avg(torch.from_numpy(x)).numpy()
+    assert np.array_equal(agent.q_values(x), qa)
+    assert agent.act(x, greedy=True) == int(np.argmax(qa))
+
+
+def test_averaging_leaves_exploration_and_learning_unchanged() -> None:
+    plain, avg = DQNAgent(4, 3, SMALL, 7), DQNAgent(4, 3, AVG, 7)
+    assert _fill(plain, 60) == _fill(avg, 60)
+    plain.end_episode()
+    avg.end_episode()
+    a, b = plain.state_dict(), avg.state_dict()
+    assert a["q_avg"] is None and b["q_avg"] is not None
+    for key in ("q", "q_target", "optimizer", "buffer", "np_rng", "env_steps", "grad_steps", "epsilon"):
+        assert _states_equal(a[key], b[key]), key
+
+
+def test_policy_files_hold_the_average_and_actors_get_the_online_weights(tmp_path: Path) -> None:
+    import io
+
+    from stiffrl.agents.dqn import policy_bytes
+
+    agent = DQNAgent(8, 4, AVG, 1)
+    _fill(agent, 40)
+    save_policy(tmp_path / "best.pt", agent)
+    saved = torch.load(tmp_path / "best.pt", weights_only=True)["weights"]
+    assert _states_equal(saved, {k: v.clone() for k, v in agent.q_avg.state_dict().items()})
+    assert not _states_equal(saved, {k: v.clone() for k, v in agent.q.state_dict().items()})
+    online = torch.load(io.BytesIO(policy_bytes(agent, online=True)), weights_only=True)["weights"]
+    assert _states_equal(online, {k: v.clone() for k, v in agent.q.state_dict().items()})
+    x = np.linspace(-1, 1, 8, dtype=np.float32)
+    assert np.array_equal(load_policy(tmp_path / "best.pt").q_values(x), agent.q_values(x))
+
+
+def test_the_averaged_network_survives_a_state_round_trip(tmp_path: Path) -> None:
+    a = DQNAgent(4, 3, AVG, 11)
+    _fill(a, 50)
+    a.end_episode()
+    torch.save(a.state_dict(), tmp_path / "agent.pt")
+    b = DQNAgent(4, 3, AVG, 999)
+    b.load_state_dict(torch.load(tmp_path / "agent.pt", weights_only=True))
+    assert _states_equal(a.state_dict(), b.state_dict())
+    _fill(a, 30, seed=2)
+    _fill(b, 30, seed=2)
+    assert _states_equal(a.state_dict(), b.state_dict())
+    state = a.state_dict()
+    state["q_avg"] = None  # a state written without the average cannot resume a run that averages
+    with pytest.raises(ValueError, match="averaged network"):
+        DQNAgent(4, 3, AVG, 0).load_state_dict(state)

@@ -13,7 +13,8 @@ from typing import Any
 
 import numpy as np
 import pytest
-from test_train import TINY, TOY, Corridor, _assert_same_run
+import torch
+from test_train import TINY, TOY, Corridor, _assert_same_run, _same
 from typer.testing import CliRunner
 
 from stiffrl.cli import app
@@ -27,7 +28,7 @@ from stiffrl.experiments.actors import (
     run_actor_episode,
 )
 from stiffrl.experiments.train import collector_evaluator, evaluate_greedy, load_checkpoint, train
-from stiffrl.io.trainlog import read_trainlog
+from stiffrl.io.trainlog import differing_columns, read_trainlog
 
 ROOT = Path(__file__).resolve().parents[2]
 ACTORS3 = TINY.model_copy(update={"actors": 3, "eval_every_episodes": 4})
@@ -343,3 +344,25 @@ def test_a_demonstration_is_the_oracles_episode_and_the_run_is_the_same_on_1_and
     _assert_same_run(*runs)
     eps = read_trainlog(runs[0] / "train.h5").episodes()
     assert eps["demo"].tolist() == [0.0, 1.0, 0.0, 1.0]
+
+
+@pytest.mark.parametrize("cfg", [TINY, PIPE3], ids=["classic", "pipeline"])
+def test_an_averaged_greedy_policy_changes_the_evaluations_only(tmp_path: Path, cfg: Any) -> None:
+    """dqn.average_tau: the training episodes (actions, returns, ε) are the run without it, step for
+    step; the evaluations and best.pt are the averaged network's; the run resumes exactly."""
+    avg = cfg.model_copy(update={"average_tau": 0.2, "keep_snapshots": True})
+    train(Corridor, "corridor", cfg, 11, 2, tmp_path / "plain", record_steps=True)
+    train(Corridor, "corridor", avg, 11, 2, tmp_path / "avg", record_steps=True)
+    lp, la = (read_trainlog(tmp_path / d / "train.h5") for d in ("plain", "avg"))
+    assert differing_columns(lp.episodes(), la.episodes()) == []
+    sp, sa = lp.steps(), la.steps()
+    assert sp is not None and sa is not None
+    assert all(np.array_equal(x, y) for x, y in zip(sp, sa, strict=True))
+    ck = load_checkpoint(tmp_path / "avg" / "latest.pt")["agent"]
+    assert _same(ck["q"], load_checkpoint(tmp_path / "plain" / "latest.pt")["agent"]["q"])
+    last = torch.load(sorted((tmp_path / "avg" / "snapshots").iterdir())[-1], weights_only=True)
+    assert _same(last["weights"], ck["q_avg"]) and not _same(last["weights"], ck["q"])
+    # split at an evaluation and resumed: the same run
+    train(Corridor, "corridor", avg, cfg.eval_every_episodes, 2, tmp_path / "split", record_steps=True)
+    train(Corridor, "corridor", avg, 11, 2, tmp_path / "split", record_steps=True, resume=True)
+    _assert_same_run(tmp_path / "avg", tmp_path / "split")

@@ -1,0 +1,115 @@
+"""Re-select a run's greedy policy on a larger held-out set than its training evaluations.
+
+    python benchmarks/reselect.py runs/peg-average__1__<time> --episodes 60 --seed 1000 \
+        --from-episode 250 --workers 2
+
+A run trained with ``dqn.keep_snapshots: true`` keeps the network of every greedy evaluation
+(``snapshots/epNNNNN.pt``); ``best.pt`` is the best of those on the run's 20 held-out episodes,
+which swing ±10 points at these success rates. This evaluates every snapshot after
+``--from-episode`` episodes on ``--episodes`` new episodes drawn from the run's own training
+distribution (its ``task.yaml``: hole error, tilt; seeds from ``--seed``, ≥ 2³¹ like every
+evaluation's, so never a training episode; the same episodes for every snapshot) and prints one
+markdown row per snapshot and the chosen one: the most successes, then the shortest mean execution
+time. Nothing is written; the chosen snapshot is a policy file to evaluate or sweep as it is.
+Exit 2 on a folder without snapshots.
+"""
+
+from __future__ import annotations
+
+import stiffrl  # noqa: F401 - first, before numpy and torch: it pins their CPU kernels (stiffrl/reproducible.py)
+
+# isort: split
+import argparse
+import json
+import math
+import sys
+from pathlib import Path
+
+from stiffrl.config import TaskError, load_task
+from stiffrl.experiments import rollout
+from stiffrl.io.trainlog import TrainLogError, read_trainlog
+
+
+def _snapshots(run: Path, from_episode: int) -> list[tuple[int, Path]]:
+    out = []
+    for p in sorted((run / "snapshots").glob("ep*.pt")):
+        try:
+            k = int(p.stem[2:])
+        except ValueError:
+            continue
+        if k > from_episode:
+            out.append((k, p))
+    return out
+
+
+def _training_evals(run: Path) -> dict[int, float]:
+    try:
+        ev = read_trainlog(run / "train.h5").evals()
+    except (OSError, TrainLogError):
+        return {}
+    return {int(k): float(r) for k, r in zip(ev["episode"], ev["success_rate"], strict=True)}
+
+
+def main() -> int:
+    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("runs", nargs="+", type=Path)
+    ap.add_argument("--episodes", type=int, default=60, help="held-out episodes per snapshot")
+    ap.add_argument("--seed", type=int, default=1000, help="seeds the held-out episodes")
+    ap.add_argument("--from-episode", type=int, default=250, help="snapshots after this many episodes")
+    ap.add_argument("--workers", type=int, default=2)
+    ap.add_argument("--json", action="store_true", help="also print one JSON object per run")
+    args = ap.parse_args()
+    if args.episodes < 1 or args.workers < 1:
+        print("reselect.py: --episodes and --workers must be ≥ 1", file=sys.stderr)
+        return 2
+    for run in args.runs:
+        snaps = _snapshots(run, args.from_episode)
+        if not snaps:
+            print(
+                f"{run}: no snapshots after episode {args.from_episode} (train with dqn.keep_snapshots)",
+                file=sys.stderr,
+            )
+            return 2
+        try:
+            task = load_task(run / "task.yaml")
+        except TaskError as exc:
+            print(f"{run}: {exc}", file=sys.stderr)
+            return 2
+        trained = _training_evals(run)
+        jobs = rollout.make_jobs(args.seed, args.episodes)
+        rows = []
+        for k, path in snaps:
+            source = rollout.PolicySource(str(path), path.read_bytes())
+            recs = rollout.run_episodes(task, source, jobs, workers=args.workers)
+            summary = rollout.summarise(recs)
+            rows.append((k, path, summary["successes"], summary["mean_time_s"]))
+        best = max(rows, key=lambda r: (r[2], -(r[3] if r[3] is not None else math.inf)))
+        print(f"\n**{run.name}** ({args.episodes} held-out episodes a snapshot, --seed {args.seed})\n")
+        print("| snapshot (after episode) | training evaluation | held-out success | mean execution time |")
+        print("|---|---|---|---|")
+        for k, _, ok, t in rows:
+            mark = " ← chosen" if k == best[0] else ""
+            tr = trained.get(k)
+            print(
+                f"| {k}{mark} | {'—' if tr is None else f'{tr:.0%}'} | {ok}/{args.episodes} = "
+                f"{ok / args.episodes:.1%} | {'—' if t is None else f'{t:.3f} s'} |"
+            )
+        print(f"\nchosen: {best[1]}")
+        if args.json:
+            print(
+                json.dumps(
+                    {
+                        "run": str(run),
+                        "chosen": str(best[1]),
+                        "rows": [
+                            {"episode": k, "successes": ok, "episodes": args.episodes, "mean_time_s": t}
+                            for k, _, ok, t in rows
+                        ],
+                    }
+                )
+            )
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
