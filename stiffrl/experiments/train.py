@@ -10,6 +10,8 @@ resume, loop, evaluation, saving — that writes into ``run_dir``:
 * ``best.pt`` — a policy file (:func:`stiffrl.agents.dqn.save_policy`) of the network with the best
   greedy evaluation so far: highest success rate, ties broken by mean return (DESIGN §3, sixth
   round: select checkpoints by greedy success on held-out seeds; training curves overstate it).
+  With ``dqn.average_tau`` the greedy network (evaluated, saved) is the Polyak average of the
+  online one, which alone explores and learns.
 * ``train.h5`` — the training log (:mod:`stiffrl.io.trainlog`), after every evaluation and at the end.
 * ``snapshots/epNNNNN.pt`` — with ``dqn.keep_snapshots``, a policy file of every evaluated network
   (its evaluation in the metadata), for ``stiffrl ensemble``.
