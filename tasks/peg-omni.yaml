@@ -43,6 +43,7 @@ initial:
   # tilt_deg: [0, 2] from peg.yaml (one policy for 0° and 2°)
 
 dqn:
+  average_tau: null                 # the online network is the greedy policy, as where this file's results were measured (tasks/peg.yaml averages since session 15)
   actors: 1                         # assumption: the classic loop, where this variant was measured (peg.yaml learns from pipelined rounds of 4 since session 10)
   pipeline: false
   gamma: 0.99                       # assumption: the discount where this task's results were measured (tasks/peg.yaml uses 0.995 since session 10)

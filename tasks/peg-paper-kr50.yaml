@@ -18,6 +18,7 @@ initial:
 termination:
   max_steps: 200                    # assumption: 4 s (see peg.yaml's history, DESIGN §3)
 dqn:
+  average_tau: null                 # the online network is the greedy policy, as where this file's results were measured (tasks/peg.yaml averages since session 15)
   actors: 1                         # assumption: the classic loop (the learner acts at every step), where this task's results and those of every task extending it (gear, smoke, conventional, ...) were measured; peg.yaml learns from pipelined rounds of 4 since session 10
   pipeline: false
   gamma: 0.99                       # assumption: the discount where this task's results were measured (tasks/peg.yaml uses 0.995 since session 10)

@@ -148,6 +148,7 @@ dqn:                                # assumption: all of it (DESIGN §5 starting
   eval_episodes: 20
   actors: 4                         # assumption: episodes per round of actors (train --workers spreads a round over processes; the run is the same for any number); 1 = the classic loop (benchmarks/peg/actors1.yaml), the learner acts at every step
   pipeline: true                    # assumption: round r+1 is collected with the weights from before round r was learnt, while the learner learns round r, so no core waits for the learner (docs/actors.md). With γ 0.99, seeds 1/2/3, 500 episodes, --workers 2: 627/530/561 s, first greedy evaluation >= 90 % after episode -/225/200 (4.6/4.4 min), plateau (mean of the evaluations after episode 250) 0.63/0.83/0.89; actors: 1: -/-/250 and 0.79/0.64/0.91 in 940-1900 s (docs/results.md)
+  average_tau: 0.001                # assumption: not the paper's: the greedy policy (evaluations, best.pt) is the Polyak average of the online network over ≈ 1000 gradient steps; the training episodes are unchanged (checked step for step on seeds 1-3). Over those seeds the greedy evaluations after episode 250 averaged 0.84/0.81/0.89 against 0.81/0.74/0.85 with the online network, and every seed reached 90 % (docs/results.md, session 15); null: the online network
 
 oracle:                             # assumption: the privileged baseline's thresholds (DESIGN §3 prototype values)
   align_mm: 0.3

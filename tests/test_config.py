@@ -44,6 +44,8 @@ def test_the_3s_variant_is_the_default_but_for_its_episode_length() -> None:
     default = load_task(TASKS / "peg.yaml").model_dump(mode="json")
     old = load_task(TASKS.parent / "benchmarks" / "peg" / "steps150.yaml").model_dump(mode="json")
     assert old["termination"].pop("max_steps") == 150 and default["termination"].pop("max_steps") == 200
+    # its policies were the online network's (the default averages since session 15)
+    assert (old["dqn"].pop("average_tau"), default["dqn"].pop("average_tau")) == (None, 0.001)
     # and the classic DQN loop with γ 0.99, the default's learner until session 10
     assert (old["dqn"].pop("actors"), old["dqn"].pop("pipeline"), old["dqn"].pop("gamma")) == (1, False, 0.99)
     assert (default["dqn"].pop("actors"), default["dqn"].pop("pipeline"), default["dqn"].pop("gamma")) == (
@@ -65,8 +67,15 @@ def test_the_default_learns_from_pipelined_rounds_and_the_old_loop_stays_reprodu
     pipe = load_task(bench / "actors4-pipeline.yaml").model_dump(mode="json")
     classic = load_task(bench / "actors1.yaml").model_dump(mode="json")
     snap = load_task(bench / "snapshots.yaml").model_dump(mode="json")
-    for t in (default, gamma, pipe, classic, snap):
+    average = load_task(bench / "average.yaml").model_dump(mode="json")
+    for t in (default, gamma, pipe, classic, snap, average):
         t.pop("name")
+    # session 15 measured the Polyak-averaged greedy policy as average.yaml (with snapshots), now the
+    # default; the files measured before it keep the online network
+    assert {**average, "dqn": {**average["dqn"], "keep_snapshots": False}} == default
+    for t in (gamma, pipe, classic, snap):
+        assert t["dqn"].pop("average_tau") is None
+    assert default["dqn"].pop("average_tau") == 0.001
     assert gamma == default
     assert (snap["dqn"]["keep_snapshots"], default["dqn"]["keep_snapshots"]) == (True, False)
     assert {**snap, "dqn": {**snap["dqn"], "keep_snapshots": False}} == default
@@ -81,7 +90,7 @@ def test_the_default_learns_from_pipelined_rounds_and_the_old_loop_stays_reprodu
     assert classic == default
     for name in ("peg-paper-kr50", "gear", "peg-smoke", "peg-omni", "peg-conventional-wide"):
         dqn = load_task(TASKS / f"{name}.yaml").dqn
-        assert (dqn.actors, dqn.pipeline, dqn.gamma) == (1, False, 0.99), name
+        assert (dqn.actors, dqn.pipeline, dqn.gamma, dqn.average_tau) == (1, False, 0.99, None), name
 
 
 def test_the_faithful_task_is_the_zone_file_where_it_was_measured() -> None:

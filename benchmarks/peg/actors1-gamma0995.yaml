@@ -5,5 +5,6 @@
 extends: ../../tasks/peg.yaml
 name: peg-actors1-gamma0995
 dqn:
+  average_tau: null                 # the online network is the greedy policy, as where this file's results were measured (tasks/peg.yaml averages since session 15)
   actors: 1                         # assumption: the classic loop
   pipeline: false

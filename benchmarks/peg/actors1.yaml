@@ -5,6 +5,7 @@
 extends: ../../tasks/peg.yaml
 name: peg-actors1
 dqn:
+  average_tau: null                 # the online network is the greedy policy, as where this file's results were measured (tasks/peg.yaml averages since session 15)
   actors: 1                         # assumption: the classic loop
   pipeline: false
   gamma: 0.99                       # assumption: the discount where this task's results were measured (tasks/peg.yaml uses 0.995 since session 10)

@@ -4,6 +4,7 @@
 extends: ../../tasks/peg.yaml
 name: peg-actors4
 dqn:
+  average_tau: null                 # the online network is the greedy policy, as where this file's results were measured (tasks/peg.yaml averages since session 15)
   actors: 4                         # assumption: 4 episodes a round (2 per worker on 2 cores), each acting with the weights learnt from the rounds before
   pipeline: false                   # assumption: the learner learns a round after it is collected (no stale weights)
   gamma: 0.99                       # assumption: the discount where this task's results were measured (tasks/peg.yaml uses 0.995 since session 10)

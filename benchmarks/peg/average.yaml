@@ -1,7 +1,8 @@
-# tasks/peg.yaml with a Polyak-averaged greedy policy (dqn.average_tau): the held-out evaluations,
-# best.pt and the snapshots are an exponential moving average of the online network's weights; the
-# training episodes are those of tasks/peg.yaml (the online network explores and learns as before).
-# Measured in docs/peg-evaluation.md ("A Polyak-averaged greedy policy", session 15).
+# tasks/peg.yaml with every evaluated network kept (dqn.keep_snapshots), as the Polyak-averaged greedy
+# policy (dqn.average_tau 0.001) was measured in session 15, before it became the default: these
+# runs' training episodes are the online-network default's step for step; their evaluations,
+# best.pt and snapshots are the averaged network's. Measured in docs/results.md ("A Polyak-averaged
+# greedy policy", session 15) and docs/peg-evaluation.md.
 extends: ../../tasks/peg.yaml
 name: peg-average
 dqn:

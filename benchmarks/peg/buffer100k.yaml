@@ -5,4 +5,5 @@
 extends: ../../tasks/peg.yaml
 name: peg-buffer100k
 dqn:
+  average_tau: null                 # the online network is the greedy policy, as where this file's results were measured (tasks/peg.yaml averages since session 15)
   buffer_size: 100000               # assumption: the variant's one change

@@ -6,4 +6,5 @@
 extends: ../../tasks/peg.yaml
 name: peg-demos
 dqn:
+  average_tau: null                 # the online network is the greedy policy, as where this file's results were measured (tasks/peg.yaml averages since session 15)
   demo_every: 5                     # assumption: the variant's one change (20 % demonstrations)

@@ -9,3 +9,5 @@ initial:
   hole_error:
     distribution: square
     half_width_mm: 3.25             # assumption: the variant's one change
+dqn:
+  average_tau: null                 # the online network is the greedy policy, as where this file's results were measured (tasks/peg.yaml averages since session 15)

@@ -9,3 +9,5 @@ extends: ../../tasks/peg.yaml
 name: peg-shaping
 reward:
   shaping_per_mm: 0.05              # assumption: the variant's one change (0.3 over a 6 mm search against the success reward's ≈ 0.8)
+dqn:
+  average_tau: null                 # the online network is the greedy policy, as where this file's results were measured (tasks/peg.yaml averages since session 15)

@@ -5,4 +5,5 @@
 extends: ../../tasks/peg.yaml
 name: peg-snapshots
 dqn:
+  average_tau: null                 # the online network is the greedy policy, as where this file's results were measured (tasks/peg.yaml averages since session 15)
   keep_snapshots: true              # the variant's one change

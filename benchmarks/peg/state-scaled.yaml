@@ -14,6 +14,7 @@ state:
 termination:
   max_steps: 150                    # 3 s, tasks/peg.yaml's until session 9, where this study was measured
 dqn:
+  average_tau: null                 # the online network is the greedy policy, as where this file's results were measured (tasks/peg.yaml averages since session 15)
   actors: 1                         # the classic loop, the default's learner until session 10, where this study was measured
   pipeline: false
   gamma: 0.99                       # assumption: the discount where this task's results were measured (tasks/peg.yaml uses 0.995 since session 10)

@@ -5,5 +5,6 @@
 extends: ../../tasks/peg.yaml
 name: peg-wide-net
 dqn:
+  average_tau: null                 # the online network is the greedy policy, as where this file's results were measured (tasks/peg.yaml averages since session 15)
   hidden: [128, 128]                # assumption: the variant's first change
   batch_size: 256                   # assumption: the variant's second change
