@@ -69,7 +69,7 @@ def failure_rates(
 
 def draw_focus(
     cfg: FocusConfig, dist: HoleErrorDistribution, seed: int, index: int, rates: np.ndarray
-) -> list[float] | None:
+) -> tuple[float, float] | None:
     """Episode ``index``'s hole error (mm) if it is a focused one, else None (the task draws it)."""
     rng = focus_rng(seed, index)
     if rng.random() >= cfg.fraction:
@@ -77,4 +77,4 @@ def draw_focus(
     k = int(rng.choice(rates.size, p=rates / rates.sum()))
     iy, ix = divmod(k, cfg.bins)
     xe, ye = _edges(dist, cfg.bins)
-    return [float(rng.uniform(xe[ix], xe[ix + 1])), float(rng.uniform(ye[iy], ye[iy + 1]))]
+    return float(rng.uniform(xe[ix], xe[ix + 1])), float(rng.uniform(ye[iy], ye[iy + 1]))

@@ -473,11 +473,7 @@ def _focus_errors(run: _Run, seed: int, start: int, n: int) -> list[tuple[float,
         seen = eps["episode"] <= start - run.cfg.actors
         ex, ey, ok = cols[0][seen], cols[1][seen], eps["success"][seen]
     rates = failure_rates(focus, run.focus_distribution, ex, ey, ok)
-    out: list[tuple[float, float] | None] = []
-    for j in range(n):
-        e = draw_focus(focus, run.focus_distribution, seed, start + j, rates)
-        out.append(None if e is None else (e[0], e[1]))
-    return out
+    return [draw_focus(focus, run.focus_distribution, seed, start + j, rates) for j in range(n)]
 
 
 def _train_round(

@@ -7,7 +7,7 @@ worker processes), and in what order they finish, never changes it.
 from __future__ import annotations
 
 import hashlib
-from collections.abc import Iterator, Sequence
+from collections.abc import Callable, Iterator, Sequence
 from pathlib import Path
 from typing import Any
 
@@ -35,18 +35,23 @@ ACTORS3 = TINY.model_copy(update={"actors": 3, "eval_every_episodes": 4})
 PIPE3 = ACTORS3.model_copy(update={"pipeline": True})
 
 
-def _fresh_envs_reversed(
-    jobs: Sequence[ActorJob], meanwhile: Iterator[Any] | None = None
-) -> list[ActorEpisode]:
-    """A collector as unlike the default as possible: a new env and network cache per episode, the
-    episodes run last to first (as workers finishing out of order would), the learner's steps
-    (``dqn.pipeline``) interleaved with them, one after each episode."""
-    done = {}
-    for job in reversed(jobs):
-        done[job.index] = run_actor_episode(Corridor(), _Greedy(), job)
-        next(meanwhile, None) if meanwhile is not None else None
-    drain(meanwhile)
-    return [done[job.index] for job in jobs]
+def reversed_collector(make_env: Callable[[], Any]) -> Callable[..., list[ActorEpisode]]:
+    """A collector as unlike the default as possible: a new env (``make_env()``) and network cache
+    per episode, the episodes run last to first (as workers finishing out of order would), the
+    learner's steps (``dqn.pipeline``) interleaved with them, one after each episode."""
+
+    def collect(jobs: Sequence[ActorJob], meanwhile: Iterator[Any] | None = None) -> list[ActorEpisode]:
+        done = {}
+        for job in reversed(jobs):
+            done[job.index] = run_actor_episode(make_env(), _Greedy(), job)
+            next(meanwhile, None) if meanwhile is not None else None
+        drain(meanwhile)
+        return [done[job.index] for job in jobs]
+
+    return collect
+
+
+_fresh_envs_reversed = reversed_collector(Corridor)
 
 
 def _sha(b: bytes) -> str:

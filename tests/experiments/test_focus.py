@@ -2,16 +2,15 @@
 
 from __future__ import annotations
 
-from collections.abc import Iterator, Sequence
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 import pytest
+from test_actors import reversed_collector
 from test_train import TINY, Corridor, _assert_same_run
 
 from stiffrl.config import DQNConfig, FocusConfig, HoleErrorDistribution, task_from_yaml_text
-from stiffrl.experiments.actors import ActorEpisode, ActorJob, _Greedy, drain, run_actor_episode
 from stiffrl.experiments.focus import cell_of, draw_focus, failure_rates
 from stiffrl.experiments.train import TrainError, _episode_columns, train
 from stiffrl.io.trainlog import read_trainlog
@@ -65,15 +64,7 @@ def _run(run_dir: Path, episodes: int, cfg: DQNConfig = FOCUS, **kw: Any) -> Any
     )
 
 
-def _fresh_envs_reversed(
-    jobs: Sequence[ActorJob], meanwhile: Iterator[Any] | None = None
-) -> list[ActorEpisode]:
-    done = {}
-    for job in reversed(jobs):
-        done[job.index] = run_actor_episode(HiddenHole(), _Greedy(), job)
-        next(meanwhile, None) if meanwhile is not None else None
-    drain(meanwhile)
-    return [done[job.index] for job in jobs]
+_fresh_envs_reversed = reversed_collector(HiddenHole)
 
 
 # ------------------------------------------------------------------------------------ pieces
