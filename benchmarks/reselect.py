@@ -27,27 +27,18 @@ from pathlib import Path
 
 from stiffrl.config import TaskError, load_task
 from stiffrl.experiments import rollout
-from stiffrl.io.trainlog import TrainLogError, read_trainlog
+from stiffrl.experiments.ensemble import EnsembleError, ranked_snapshot_policies
 
 
-def _snapshots(run: Path, from_episode: int) -> list[tuple[int, Path]]:
-    out = []
-    for p in sorted((run / "snapshots").glob("ep*.pt")):
-        try:
-            k = int(p.stem[2:])
-        except ValueError:
-            continue
-        if k > from_episode:
-            out.append((k, p))
-    return out
-
-
-def _training_evals(run: Path) -> dict[int, float]:
-    try:
-        ev = read_trainlog(run / "train.h5").evals()
-    except (OSError, TrainLogError):
-        return {}
-    return {int(k): float(r) for k, r in zip(ev["episode"], ev["success_rate"], strict=True)}
+def _snapshots(run: Path, from_episode: int) -> list[tuple[int, Path, float]]:
+    """(episode, file, its training evaluation's success rate) of each snapshot after
+    ``from_episode`` episodes, in episode order."""
+    rows = []
+    for path, policy in ranked_snapshot_policies(run):
+        ev = policy.meta["eval"]
+        if int(ev["episode"]) > from_episode:
+            rows.append((int(ev["episode"]), path, float(ev["success_rate"])))
+    return sorted(rows)
 
 
 def main() -> int:
@@ -63,7 +54,11 @@ def main() -> int:
         print("reselect.py: --episodes and --workers must be ≥ 1", file=sys.stderr)
         return 2
     for run in args.runs:
-        snaps = _snapshots(run, args.from_episode)
+        try:
+            snaps = _snapshots(run, args.from_episode)
+        except EnsembleError as exc:
+            print(exc, file=sys.stderr)
+            return 2
         if not snaps:
             print(
                 f"{run}: no snapshots after episode {args.from_episode} (train with dqn.keep_snapshots)",
@@ -75,23 +70,21 @@ def main() -> int:
         except TaskError as exc:
             print(f"{run}: {exc}", file=sys.stderr)
             return 2
-        trained = _training_evals(run)
         jobs = rollout.make_jobs(args.seed, args.episodes)
         rows = []
-        for k, path in snaps:
+        for k, path, trained in snaps:
             source = rollout.PolicySource(str(path), path.read_bytes())
             recs = rollout.run_episodes(task, source, jobs, workers=args.workers)
             summary = rollout.summarise(recs)
-            rows.append((k, path, summary["successes"], summary["mean_time_s"]))
-        best = max(rows, key=lambda r: (r[2], -(r[3] if r[3] is not None else math.inf)))
+            rows.append((k, path, trained, summary["successes"], summary["mean_time_s"]))
+        best = max(rows, key=lambda r: (r[3], -(r[4] if r[4] is not None else math.inf)))
         print(f"\n**{run.name}** ({args.episodes} held-out episodes a snapshot, --seed {args.seed})\n")
         print("| snapshot (after episode) | training evaluation | held-out success | mean execution time |")
         print("|---|---|---|---|")
-        for k, _, ok, t in rows:
+        for k, _, tr, ok, t in rows:
             mark = " ← chosen" if k == best[0] else ""
-            tr = trained.get(k)
             print(
-                f"| {k}{mark} | {'—' if tr is None else f'{tr:.0%}'} | {ok}/{args.episodes} = "
+                f"| {k}{mark} | {tr:.0%} | {ok}/{args.episodes} = "
                 f"{ok / args.episodes:.1%} | {'—' if t is None else f'{t:.3f} s'} |"
             )
         print(f"\nchosen: {best[1]}")
@@ -103,7 +96,7 @@ def main() -> int:
                         "chosen": str(best[1]),
                         "rows": [
                             {"episode": k, "successes": ok, "episodes": args.episodes, "mean_time_s": t}
-                            for k, _, ok, t in rows
+                            for k, _, _, ok, t in rows
                         ],
                     }
                 )

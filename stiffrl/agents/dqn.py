@@ -327,6 +327,11 @@ class DQNAgent:
             self.q_avg = QNetwork(self.obs_dim, self.n_actions, cfg.hidden).to(self.device)
             self.q_avg.load_state_dict(self.q.state_dict())
             self.q_avg.requires_grad_(False)
+        # (average, online) parameter lists for the per-step lerp: the tensors stay the same objects
+        # (load_state_dict copies into them), so the lists are built once
+        self._avg_pairs = (
+            (list(self.q_avg.parameters()), list(self.q.parameters())) if self.q_avg is not None else None
+        )
         # foreach: one fused kernel per op over all parameters (≈10 % faster per step on the CPU here).
         self.optimizer = torch.optim.Adam(self.q.parameters(), lr=cfg.learning_rate, foreach=True)
         self.buffer = ReplayBuffer(cfg.buffer_size, self.obs_dim)
@@ -434,10 +439,9 @@ class DQNAgent:
         if cfg.grad_clip is not None:
             nn.utils.clip_grad_norm_(self.q.parameters(), cfg.grad_clip)
         self.optimizer.step()
-        if self.q_avg is not None:
+        if self._avg_pairs is not None:
             with torch.no_grad():
-                avg = list(self.q_avg.parameters())
-                torch._foreach_lerp_(avg, [p.detach() for p in self.q.parameters()], float(cfg.average_tau))
+                torch._foreach_lerp_(*self._avg_pairs, float(cfg.average_tau))
         self.grad_steps += 1
         if self.grad_steps % cfg.target_sync_steps == 0:
             self.q_target.load_state_dict(self.q.state_dict())

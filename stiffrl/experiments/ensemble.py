@@ -55,11 +55,12 @@ def ranked_snapshots(run_dir: Path) -> list[Path]:
     Raises:
         EnsembleError: no ``snapshots/`` folder, or a snapshot without its evaluation.
     """
-    return [f for f, _ in _ranked(run_dir)]
+    return [f for f, _ in ranked_snapshot_policies(run_dir)]
 
 
-def _ranked(run_dir: Path) -> list[tuple[Path, Any]]:
-    """:func:`ranked_snapshots` with each snapshot's loaded policy (each file read once)."""
+def ranked_snapshot_policies(run_dir: Path) -> list[tuple[Path, Any]]:
+    """:func:`ranked_snapshots` with each snapshot's loaded policy (each file read once); its
+    ``meta["eval"]`` holds the evaluation (``episode``, ``success_rate``, ``mean_return``, …)."""
     folder = run_dir / SNAPSHOTS
     files = sorted(folder.glob("ep*.pt")) if folder.is_dir() else []
     if not files:
@@ -99,7 +100,7 @@ def gather(sources: Sequence[str | Path], top: int) -> list[Member]:
     members: list[Member] = []
     for src in map(Path, sources):
         if src.is_dir():
-            loaded = _ranked(src)[:top]
+            loaded = ranked_snapshot_policies(src)[:top]
         elif src.exists():
             loaded = [(src, _load(src))]
         else:
