@@ -1,13 +1,15 @@
 """Training throughput with parallel actors: episodes per minute on 1 and on W processes.
 
     python benchmarks/actors_scaling.py tasks/peg.yaml --episodes 24 --actors 2 --workers 1,2 \\
-        --schedules rounds,pipeline --repeats 3
+        --schedules rounds,pipeline --layouts shared,pool --repeats 3
 
 For each schedule (``rounds``: ``dqn.pipeline: false``, every round acts with the weights after all
 earlier rounds; ``pipeline``: ``dqn.pipeline: true``, the learner learns round r while the actors
 collect round r+1) and each worker count, trains ``--episodes`` episodes of the task with
 ``dqn.actors`` set to ``--actors`` (one greedy evaluation, of ``--eval-episodes``, at the end), the
-way ``stiffrl train --workers W`` does, ``--repeats`` times (the worker counts interleaved, so that
+way ``stiffrl train --workers W`` does (``--layouts shared``: W − 1 pool processes and this one,
+which learns, then runs episodes itself; ``pool``: W pool processes and the learner beside them, the
+layout before session 16), ``--repeats`` times (the worker counts interleaved, so that
 a change of the machine's load hits them alike). It prints, per schedule and worker count, the best
 episodes per minute over the whole call — worker start-up and the evaluation included — and the
 ratio of the best rates, checks that the runs of one schedule are identical for every worker count
@@ -87,13 +89,16 @@ def _timed_evaluator(evaluate: Callable[..., Any], times: _Times) -> Callable[..
     return timed
 
 
-def _run(task: Any, workers: int, episodes: int, seed: int, run_dir: Path) -> tuple[float, _Times, Any]:
-    """One training run as ``stiffrl train --workers W`` makes it; (wall s, times, result)."""
+def _run(
+    task: Any, workers: int, episodes: int, seed: int, run_dir: Path, here: bool = True
+) -> tuple[float, _Times, Any]:
+    """One training run as ``stiffrl train --workers W`` makes it (``here=False``: a pool of W
+    processes and the learner beside them, the earlier layout); (wall s, times, result)."""
     times = _Times()
     with LocalBackend(workers) as engine:
         collector = evaluator = None
         if workers > 1:  # as the CLI wires it: actors and evaluations on the same worker processes
-            collector = _timed_collector(parallel_collector(task, engine), times)
+            collector = _timed_collector(parallel_collector(task, engine, here=here), times)
             evaluator = _timed_evaluator(tr.collector_evaluator(collector), times)
         t0 = time.perf_counter()
         result = tr.train_task(task, seed, run_dir, episodes, collector=collector, evaluator=evaluator)
@@ -108,8 +113,9 @@ def _pool_start(times: _Times, workers: int) -> float:
     return max(0.0, times.collect[0] - max(times.slowest[0], times.episodes[0] / workers))
 
 
-def _breakdown(wall: float, times: _Times, result: Any, workers: int) -> str:
-    """Where a run on worker processes spent its wall time."""
+def _breakdown(wall: float, times: _Times, result: Any, workers: int, here: bool) -> str:
+    """Where a run on worker processes spent its wall time (``here``: this process is one of the
+    ``workers``, its learner's steps are work of a worker, not idleness)."""
     n_eval = 1  # the evaluation's collect call is the last one
     rounds = len(times.collect) - n_eval
     first_start = _pool_start(times, workers)
@@ -119,13 +125,14 @@ def _breakdown(wall: float, times: _Times, result: Any, workers: int) -> str:
     # worker-seconds of the rounds' collect calls not spent in an episode (dispatch, imbalance, the
     # learner's steps outlasting the round); the pool's start is not counted
     idle = sum(workers * c - e for c, e in zip(times.collect[:rounds], times.episodes[:rounds], strict=True))
-    idle -= workers * first_start
+    idle -= workers * first_start + (learner_in_rounds if here else 0.0)
+    after = "actors (episodes here included)" if here else "waiting for the actors"
     rest = wall - sum(times.collect[:rounds]) - learner_alone - times.evaluation
     return (
-        f"{wall:.1f} s = waiting for the actors {waiting:.1f} (of which the pool's start {first_start:.1f})"
+        f"{wall:.1f} s = {after} {waiting:.1f} (of which the pool's start {first_start:.1f})"
         f" + learner {learner_alone:.1f} between rounds, {learner_in_rounds:.1f} while they ran"
         f" + evaluation {times.evaluation:.1f} + the rest {rest:.1f};"
-        f" workers idle (not in an episode) {idle:.1f} of their"
+        f" workers idle (not in an episode{' or learning' if here else ''}) {idle:.1f} of their"
         f" {workers * (sum(times.collect[:rounds]) - first_start):.1f} worker-s in the rounds"
         f" over {rounds} rounds"
     )
@@ -150,14 +157,23 @@ def main() -> int:
     ap.add_argument(
         "--repeats", type=int, default=3, help="runs per schedule and worker count (the best counts)"
     )
+    ap.add_argument(
+        "--layouts",
+        default="shared",
+        help="for W > 1: shared (W − 1 pool processes and this one, as train runs), pool (W pool"
+        " processes and the learner beside them, the earlier layout), or both (comma-separated)",
+    )
     ap.add_argument("--eval-episodes", type=int, default=2)
     ap.add_argument("--seed", type=int, default=1)
     args = ap.parse_args()
     torch.set_num_threads(1)
     worker_counts = [int(x) for x in args.workers.split(",")]
     schedules = [s.strip() for s in args.schedules.split(",")]
+    layouts = [s.strip() for s in args.layouts.split(",")]
     if set(schedules) - {"rounds", "pipeline"} or args.repeats < 1:
         ap.error("--schedules: rounds and/or pipeline; --repeats ≥ 1")
+    if set(layouts) - {"shared", "pool"}:
+        ap.error("--layouts: shared and/or pool")
     base_task = load_task(args.task)
     from stiffrl.envs.insertion import InsertionEnv
 
@@ -175,24 +191,28 @@ def main() -> int:
                 }
             )
             task = base_task.model_copy(update={"dqn": dqn})
-            best: dict[int, float] = {}
-            best_run: dict[int, float] = {}  # the rate without the worker pool's start
-            runs: dict[int, tuple[Any, Any]] = {}
+            # a configuration: (workers, layout); one process has no layout
+            configs = [(w, lay) for w in worker_counts for lay in (layouts if w > 1 else ["-"])]
+            best: dict[tuple[int, str], float] = {}
+            best_run: dict[tuple[int, str], float] = {}  # the rate without the worker pool's start
+            runs: dict[tuple[int, str], tuple[Any, Any]] = {}
             for rep in range(args.repeats):
-                for w in worker_counts:
-                    run_dir = Path(scratch) / f"{schedule}-w{w}-{rep}"
-                    wall, times, result = _run(task, w, args.episodes, args.seed, run_dir)
+                for w, lay in configs:
+                    run_dir = Path(scratch) / f"{schedule}-w{w}-{lay}-{rep}"
+                    here = lay != "pool"
+                    wall, times, result = _run(task, w, args.episodes, args.seed, run_dir, here)
                     log = read_trainlog(run_dir / "train.h5").episodes()
-                    runs.setdefault(w, (log, tr.load_checkpoint(run_dir / "latest.pt")))
+                    runs.setdefault((w, lay), (log, tr.load_checkpoint(run_dir / "latest.pt")))
                     rate = 60 * args.episodes / wall
-                    best[w] = max(best.get(w, 0.0), rate)
+                    best[w, lay] = max(best.get((w, lay), 0.0), rate)
                     start = _pool_start(times, w) if w > 1 else 0.0
-                    best_run[w] = max(best_run.get(w, 0.0), 60 * args.episodes / (wall - start))
+                    best_run[w, lay] = max(best_run.get((w, lay), 0.0), 60 * args.episodes / (wall - start))
                     steps = int(log["steps"].sum())
-                    line = f"{schedule} workers {w} run {rep + 1}: {args.episodes} episodes ({steps} steps), "
+                    name = f"workers {w}" + (f" ({lay})" if w > 1 else "")
+                    line = f"{schedule} {name} run {rep + 1}: {args.episodes} episodes ({steps} steps), "
                     line += f"{rate:.1f} episodes/min"
                     if w > 1:
-                        line += f"; {_breakdown(wall, times, result, w)}"
+                        line += f"; {_breakdown(wall, times, result, w, here)}"
                     else:
                         line += (
                             f"; {wall:.1f} s = env {result.time_in_env_s:.1f} + learner"
@@ -200,14 +220,15 @@ def main() -> int:
                             f" {wall - result.time_in_env_s - result.time_in_learning_s:.1f}"
                         )
                     print(line, flush=True)
-            w0 = worker_counts[0]
-            for w in worker_counts[1:]:
-                verdict = "identical" if _same(runs[w0], runs[w]) else "DIFFER"
+            c0 = configs[0]
+            for c in configs[1:]:
+                verdict = "identical" if _same(runs[c0], runs[c]) else "DIFFER"
+                name = f"workers {c[0]}" + (f" ({c[1]})" if c[0] > 1 else "")
                 summary.append(
-                    f"{schedule}: best of {args.repeats}: workers {w0} {best[w0]:.1f}, workers {w}"
-                    f" {best[w]:.1f} episodes/min: {best[w] / best[w0]:.2f}×"
-                    f" (without the pool's start: {best_run[w0]:.1f}, {best_run[w]:.1f}:"
-                    f" {best_run[w] / best_run[w0]:.2f}×); runs {verdict}"
+                    f"{schedule}: best of {args.repeats}: workers {c0[0]} {best[c0]:.1f}, {name}"
+                    f" {best[c]:.1f} episodes/min: {best[c] / best[c0]:.2f}×"
+                    f" (without the pool's start: {best_run[c0]:.1f}, {best_run[c]:.1f}:"
+                    f" {best_run[c] / best_run[c0]:.2f}×); runs {verdict}"
                 )
     for line in summary:
         print(line)

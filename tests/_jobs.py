@@ -6,6 +6,7 @@ Module-level so that spawned worker processes can import them by reference.
 from __future__ import annotations
 
 import os
+from collections.abc import Generator
 from pathlib import Path
 
 
@@ -35,3 +36,42 @@ def die_always(state: Folder, job: int) -> int:
 def pid(state: Folder, job: int) -> int:
     """The worker process's id."""
     return os.getpid()
+
+
+def square(state: Folder, job: int) -> tuple[int, int]:
+    """(job, job²), in whatever process runs it."""
+    return job, job * job
+
+
+def square_steps(state: Folder, job: int) -> Generator[None, None, tuple[int, int]]:
+    """:func:`square` in three pieces; marks the jobs this process ran (``here-JOB`` in the folder)."""
+    for _ in range(3):
+        yield
+    (state.folder / f"here-{job}-{os.getpid()}").touch()
+    return job, job * job
+
+
+def die_once_steps(state: Folder, job: int) -> Generator[None, None, tuple[int, int]]:
+    """:func:`die_once`'s result in two pieces, never dying (this process must live)."""
+    yield
+    yield
+    return job, job * job
+
+
+def fail_on_3_steps(state: Folder, job: int) -> Generator[None, None, tuple[int, int]]:
+    """:func:`square`'s result in pieces; job 3 raises."""
+    yield
+    if job == 3:
+        raise RuntimeError("job 3 failed here")
+    return job, job * job
+
+
+def state_id_steps(state: Folder, job: int) -> Generator[None, None, tuple[int, int, int]]:
+    """The id of this process's state (with :func:`state_id`, its pool twin)."""
+    yield
+    return job, os.getpid(), id(state)
+
+
+def state_id(state: Folder, job: int) -> tuple[int, int, int]:
+    """The worker's pid and the id of its state."""
+    return job, os.getpid(), id(state)

@@ -13,7 +13,18 @@ from typing import Any
 
 import numpy as np
 import pytest
-from _jobs import Folder, die_always, die_once, pid
+from _jobs import (
+    Folder,
+    die_always,
+    die_once,
+    die_once_steps,
+    fail_on_3_steps,
+    pid,
+    square,
+    square_steps,
+    state_id,
+    state_id_steps,
+)
 from typer.testing import CliRunner
 
 from stiffrl.cli import app
@@ -267,3 +278,60 @@ def test_train_workers_default_to_the_cpus(
     monkeypatch.setattr(cli.BackendChoice, "make", make)
     _one_error_line(runner.invoke(app, ["train", SMOKE, "--out", str(tmp_path), *args]), "stop here")
     assert asked == [expected]
+
+
+# ------------------------------------------------------------------------------ this process as a worker
+def test_a_stepped_work_runs_on_w_minus_1_processes_and_this_one(tmp_path: Path) -> None:
+    """A Work with ``steps`` on 2 workers: one pool process, and this process takes jobs too; the
+    results come back in job order, as from one process."""
+    work = be.Work(Folder, square, (str(tmp_path),), steps=square_steps)
+    seen: list[Any] = []
+    with be.LocalBackend(2) as backend:
+        out = backend.map(work, list(range(8)), seen.append)
+        pool = (backend._kept or {})[work]
+        assert len(pool._processes) == 1  # type: ignore[attr-defined]
+    assert out == [(k, k * k) for k in range(8)] and sorted(seen) == out
+    here = sorted(p.name for p in tmp_path.glob("here-*"))
+    assert here and all(name.endswith(f"-{os.getpid()}") for name in here)  # only this process marks
+    assert "here-1-" + str(os.getpid()) in here  # the pool has job 0; job 1 is this process's
+
+
+def test_a_stepped_work_waits_for_the_meanwhile_steps_before_taking_jobs(tmp_path: Path) -> None:
+    """The other work first: while it runs, the pool alone takes jobs; then this process helps."""
+    import time
+
+    work = be.Work(Folder, die_once, (str(tmp_path),), steps=die_once_steps)
+    order: list[str] = []
+
+    def steps() -> Any:
+        t0 = time.monotonic()  # until the pool has started job 2 (and died on it), at most 60 s
+        while not (tmp_path / "started-2").exists() and time.monotonic() - t0 < 60:
+            time.sleep(0.01)
+            yield
+        order.append("meanwhile done")
+
+    with be.LocalBackend(2) as backend:
+        out = backend.map(work, list(range(6)), lambda r: order.append(f"job {r[0]}"), meanwhile=steps())
+        assert backend.lost_workers == 1  # job 2 killed the pool's process; run again
+    assert out == [(k, k * k) for k in range(6)]
+    assert order.index("meanwhile done") > order.index("job 1")  # the pool ran jobs 0 and 1 meanwhile
+
+
+def test_an_error_in_a_job_run_here_stops_the_jobs(tmp_path: Path) -> None:
+    work = be.Work(Folder, square, (str(tmp_path),), steps=fail_on_3_steps)
+    with be.LocalBackend(3) as backend:  # pool: 2 processes, jobs 0, 1; this process: job 2, then 3
+        with pytest.raises(RuntimeError, match="job 3 failed here"):
+            backend.map(work, list(range(4)))
+        assert work not in (backend._kept or {})  # its pool was stopped, not kept
+
+
+def test_a_backend_context_keeps_this_process_state_of_a_stepped_work(tmp_path: Path) -> None:
+    work = be.Work(Folder, state_id, (str(tmp_path),), steps=state_id_steps)
+    me = os.getpid()
+    with be.LocalBackend(2) as backend:
+        first = backend.map(work, list(range(4)))
+        second = backend.map(work, list(range(4)))
+        kept = (backend._own or {})[work]
+    mine = {s for _, p, s in first + second if p == me}
+    assert mine == {id(kept)}  # set up once here, reused by the second map
+    assert {p for _, p, _ in first + second} - {me}  # and the pool ran some

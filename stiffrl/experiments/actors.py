@@ -24,7 +24,7 @@ from __future__ import annotations
 
 import hashlib
 import time
-from collections.abc import Callable, Iterator, Sequence
+from collections.abc import Callable, Generator, Iterator, Sequence
 from dataclasses import dataclass
 from typing import Any
 
@@ -115,6 +115,17 @@ class _Greedy:
 def run_actor_episode(env: Any, greedy: _Greedy, job: ActorJob) -> ActorEpisode:
     """Run one training episode: uniform random with probability ε, else argmax Q of the round; a
     demonstration (``job.demo``) is acted by the task's oracle from the env's privileged info."""
+    steps = actor_episode_steps(env, greedy, job)
+    while True:
+        try:
+            next(steps)
+        except StopIteration as stop:
+            return stop.value  # type: ignore[no-any-return]
+
+
+def actor_episode_steps(env: Any, greedy: _Greedy, job: ActorJob) -> Generator[None, None, ActorEpisode]:
+    """:func:`run_actor_episode` as a generator that yields after every env step and returns the
+    episode: a process with other work (the learner) runs an episode a step at a time."""
     t_ep = time.perf_counter()
     q_values = None if job.demo else greedy.q_values(job.policy)
     rng = actor_rng(job.seed, job.index)
@@ -147,6 +158,7 @@ def run_actor_episode(env: Any, greedy: _Greedy, job: ActorJob) -> ActorEpisode:
         terminated.append(bool(term))
         if term or trunc:
             break
+        yield
     return ActorEpisode(
         job.index,
         np.stack(observations),
@@ -204,16 +216,24 @@ def _run_actor_job(worker: _ActorWorker, job: ActorJob) -> ActorEpisode:
     return run_actor_episode(worker.env, worker.greedy, job)
 
 
-def parallel_collector(task: Any, backend: Any) -> Collector:
+def _actor_job_steps(worker: _ActorWorker, job: ActorJob) -> Generator[None, None, ActorEpisode]:
+    return actor_episode_steps(worker.env, worker.greedy, job)
+
+
+def parallel_collector(task: Any, backend: Any, here: bool = True) -> Collector:
     """Collect a round's episodes of an insertion task on a backend's workers (local pool or Ray).
 
     Every job carries the round's network; the episodes equal :func:`local_collector`'s on the
     task's env, for any number of workers. Use the backend as a context manager around training,
-    so that a local pool stays up between rounds.
+    so that a local pool stays up between rounds. On a local backend of W workers this process is
+    one of them (a pool of W − 1): it runs episodes a step at a time once the learner's steps
+    (``meanwhile``) are done, so that W busy processes share the W cores. ``here=False``: a pool of
+    W, this process only learns (W + 1 busy processes: the earlier layout, kept for comparison).
     """
     from stiffrl.experiments.backends import Work
 
-    work = Work(_ActorWorker, _run_actor_job, (task.to_yaml(),), "training episode")
+    steps = _actor_job_steps if here else None
+    work = Work(_ActorWorker, _run_actor_job, (task.to_yaml(),), "training episode", steps)
 
     def collect(jobs: Sequence[ActorJob], meanwhile: Iterator[Any] | None = None) -> list[ActorEpisode]:
         return backend.map(work, list(jobs), meanwhile=meanwhile)

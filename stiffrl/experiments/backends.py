@@ -72,12 +72,18 @@ class Work:
         run: ``run(state, job) → result`` for one job.
         args: the arguments of ``setup``: plain, picklable data shipped to every worker.
         label: what a job is, for messages ("episode", "training run").
+        steps: optional: ``steps(state, job)``, ``run`` in pieces: a generator that yields between
+            them and returns the same result. With it, a :class:`LocalBackend` of W workers runs
+            W − 1 processes and this process is the W-th: it runs jobs itself, a piece at a time,
+            between the other work it has (``meanwhile``) and its looks at the workers — W busy
+            processes on W cores, not W + 1.
     """
 
     setup: Callable[..., Any]
     run: Callable[[Any, Any], Any]
     args: tuple[Any, ...] = ()
     label: str = "job"
+    steps: Callable[[Any, Any], Iterator[Any]] | None = None
 
 
 def default_workers() -> int:
@@ -180,6 +186,7 @@ def _gave_up(work: Work, k: int, times: int) -> WorkerLost:
 # ------------------------------------------------------------------------------------ local
 _STATE: dict[str, Any] = {}
 _END = object()
+_NOT_SET = object()
 
 
 def _setup_worker(work: Work) -> Any:
@@ -215,8 +222,55 @@ def _kill_pool(pool: ProcessPoolExecutor) -> None:
             p.join(timeout=5)
 
 
+class _OwnSlot:
+    """This process as one of a :class:`LocalBackend`'s workers (a :class:`Work` with ``steps``):
+    the work's state, set up here on first use, and the job it is running, a piece per call."""
+
+    def __init__(self, backend: LocalBackend, work: Work) -> None:
+        self._backend, self._work = backend, work
+        self._state: Any = _NOT_SET
+        self._job: tuple[int, Iterator[Any]] | None = None
+
+    @property
+    def busy(self) -> bool:
+        return self._job is not None
+
+    def start(self, k: int, job: Any) -> None:
+        if self._state is _NOT_SET:
+            self._state = self._backend._own_state(self._work)
+        assert self._work.steps is not None
+        self._job = (k, iter(self._work.steps(self._state, job)))
+
+    def step(self) -> tuple[int, Any] | None:
+        """A piece of the job in hand; ``(k, result)`` once it is done."""
+        assert self._job is not None
+        k, steps = self._job
+        try:
+            next(steps)
+        except StopIteration as stop:
+            self._job = None
+            return k, stop.value
+        return None
+
+    def close(self) -> None:
+        """Stop the job in hand (an exception or Ctrl-C elsewhere); give the state back."""
+        if self._job is not None:
+            close = getattr(self._job[1], "close", None)
+            if callable(close):
+                close()
+            self._job = None
+        if self._state is not _NOT_SET:
+            self._backend._own_done(self._work, self._state)
+            self._state = _NOT_SET
+
+
 class LocalBackend(Backend):
-    """``workers`` processes on this machine (``spawn``; 1: in this process, no pool)."""
+    """``workers`` processes on this machine (``spawn``; 1: in this process, no pool).
+
+    For a :class:`Work` with ``steps``, this process is one of the ``workers``: a pool of
+    ``workers − 1`` processes, and this process runs jobs too, a piece at a time, between its other
+    work (the learner's steps of a training run) and its looks at the pool.
+    """
 
     name = "local"
 
@@ -225,18 +279,42 @@ class LocalBackend(Backend):
         #: while used as a context manager: the worker pool of each Work, kept across map calls
         #: (rounds of training actors would otherwise pay the spawn and the env build every round)
         self._kept: dict[Work, ProcessPoolExecutor] | None = None
+        #: while used as a context manager: this process's state of each Work with ``steps``
+        self._own: dict[Work, Any] | None = None
 
     def __enter__(self) -> LocalBackend:
         self._kept = {}
+        self._own = {}
         return self
 
     def __exit__(self, *exc: object) -> None:
         kept, self._kept = self._kept or {}, None
+        own, self._own = self._own or {}, None
         for pool in kept.values():
             pool.shutdown(wait=True)
+        for state in own.values():
+            _close(state)
 
     def describe(self) -> str:
         return "this process" if self.workers == 1 else f"{self.workers} local processes"
+
+    def _slots(self, work: Work) -> int:
+        """Processes of ``work``'s pool: ``workers``, less this process for a stepped work."""
+        return self.workers - 1 if work.steps is not None else self.workers
+
+    def _own_state(self, work: Work) -> Any:
+        """This process's state of ``work``: the kept one, or a new one."""
+        if self._own is not None and _hashable(work) and work in self._own:
+            return self._own.pop(work)
+        return work.setup(*work.args)
+
+    def _own_done(self, work: Work, state: Any) -> None:
+        if self._own is not None and _hashable(work):
+            self._own[work] = state  # the next map of this work in the context reuses it
+            while len(self._own) > KEPT_POOLS:
+                _close(self._own.pop(next(iter(self._own))))
+        else:
+            _close(state)
 
     def _new_pool(self, work: Work, slots: int) -> ProcessPoolExecutor:
         import multiprocessing as mp
@@ -246,11 +324,11 @@ class LocalBackend(Backend):
         )
 
     def _take_pool(self, work: Work, slots: int) -> tuple[ProcessPoolExecutor, int]:
-        """A pool for ``work``: the kept one (all ``workers`` slots) or a new one of ``slots``."""
+        """A pool for ``work``: the kept one (all its slots) or a new one of ``slots``."""
         if self._kept is None or not _hashable(work):
             return self._new_pool(work, slots), slots
         pool = self._kept.pop(work, None)
-        return (pool or self._new_pool(work, self.workers)), self.workers
+        return (pool or self._new_pool(work, self._slots(work))), self._slots(work)
 
     def _give_back(self, work: Work, pool: ProcessPoolExecutor, clean: bool) -> None:
         if not clean:
@@ -304,45 +382,62 @@ class LocalBackend(Backend):
         meanwhile: Iterator[Any] | None = None,
     ) -> None:
         steps = meanwhile  # None once exhausted
+        own = _OwnSlot(self, work) if work.steps is not None else None
         pending = deque(range(len(jobs)))
         deaths = [0] * len(jobs)
-        while pending:
-            pool, slots = self._take_pool(work, min(self.workers, len(jobs)))
-            running: dict[Future[Any], int] = {}
-            clean = False
-            try:
-                broken = False
-                # At most one job per worker in flight: when the pool breaks, the jobs lost are
-                # exactly those that were running.
-                while (pending or running) and not broken:
-                    while pending and len(running) < slots:
-                        k = pending.popleft()
-                        running[pool.submit(_pool_run, jobs[k])] = k
-                    if steps is not None:  # a step of this process's own work, then a look
-                        if next(steps, _END) is _END:
-                            steps = None
-                        finished = {f for f in running if f.done()}
-                    else:
-                        finished, _ = wait(running, return_when=FIRST_COMPLETED)
-                    for fut in finished:
-                        if isinstance(fut.exception(), BrokenProcessPool):
-                            broken = True
-                            continue
-                        k = running.pop(fut)
-                        done[k] = fut.result()  # a job's own exception propagates
-                        if on_result is not None:
-                            on_result(done[k])
-                if broken:
-                    self.lost_workers += 1
-                    lost = sorted(running.values())
-                    for k in lost:
-                        deaths[k] += 1
-                        if deaths[k] > self.retries:
-                            raise _gave_up(work, k, deaths[k])
-                    pending.extendleft(reversed(lost))
-                clean = not broken
-            finally:
-                self._give_back(work, pool, clean)
+
+        def finish(k: int, result: Any) -> None:
+            done[k] = result
+            if on_result is not None:
+                on_result(result)
+
+        try:
+            while pending or (own is not None and own.busy):
+                pool, slots = self._take_pool(work, min(self._slots(work), len(jobs)))
+                running: dict[Future[Any], int] = {}
+                clean = False
+                try:
+                    broken = False
+                    # At most one job per worker in flight: when the pool breaks, the jobs lost are
+                    # exactly those that were running.
+                    while (pending or running or (own is not None and own.busy)) and not broken:
+                        while pending and len(running) < slots:
+                            k = pending.popleft()
+                            running[pool.submit(_pool_run, jobs[k])] = k
+                        if steps is not None:  # a step of this process's own work, then a look
+                            if next(steps, _END) is _END:
+                                steps = None
+                            finished = {f for f in running if f.done()}
+                        elif own is not None and (own.busy or pending):  # a piece of a job here
+                            if not own.busy:
+                                k = pending.popleft()
+                                own.start(k, jobs[k])
+                            result = own.step()
+                            if result is not None:
+                                finish(*result)
+                            finished = {f for f in running if f.done()}
+                        else:
+                            finished, _ = wait(running, return_when=FIRST_COMPLETED)
+                        for fut in finished:
+                            if isinstance(fut.exception(), BrokenProcessPool):
+                                broken = True
+                                continue
+                            k = running.pop(fut)
+                            finish(k, fut.result())  # a job's own exception propagates
+                    if broken:
+                        self.lost_workers += 1
+                        lost = sorted(running.values())
+                        for k in lost:
+                            deaths[k] += 1
+                            if deaths[k] > self.retries:
+                                raise _gave_up(work, k, deaths[k])
+                        pending.extendleft(reversed(lost))
+                    clean = not broken
+                finally:
+                    self._give_back(work, pool, clean)
+        finally:
+            if own is not None:
+                own.close()
         _drain(steps)  # no jobs (or all of them done before it)
 
 
