@@ -75,3 +75,16 @@ def state_id_steps(state: Folder, job: int) -> Generator[None, None, tuple[int, 
 def state_id(state: Folder, job: int) -> tuple[int, int, int]:
     """The worker's pid and the id of its state."""
     return job, os.getpid(), id(state)
+
+
+def marked_square(state: Folder, job: int) -> tuple[int, int]:
+    """(job, job²), leaving ``ran-JOB`` in the folder."""
+    (state.folder / f"ran-{job}").touch()
+    return job, job * job
+
+
+def marked_square_steps(state: Folder, job: int) -> Generator[None, None, tuple[int, int]]:
+    """:func:`marked_square` in two pieces."""
+    yield
+    (state.folder / f"ran-{job}").touch()
+    return job, job * job

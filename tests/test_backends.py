@@ -19,6 +19,8 @@ from _jobs import (
     die_once,
     die_once_steps,
     fail_on_3_steps,
+    marked_square,
+    marked_square_steps,
     pid,
     square,
     square_steps,
@@ -288,8 +290,8 @@ def test_a_stepped_work_runs_on_w_minus_1_processes_and_this_one(tmp_path: Path)
     seen: list[Any] = []
     with be.LocalBackend(2) as backend:
         out = backend.map(work, list(range(8)), seen.append)
-        pool = (backend._kept or {})[work]
-        assert len(pool._processes) == 1  # type: ignore[attr-defined]
+        pool = (backend._kept or {})[work]._pool
+        assert pool is not None and len(pool._processes) == 1  # type: ignore[attr-defined]
     assert out == [(k, k * k) for k in range(8)] and sorted(seen) == out
     here = sorted(p.name for p in tmp_path.glob("here-*"))
     assert here and all(name.endswith(f"-{os.getpid()}") for name in here)  # only this process marks
@@ -331,7 +333,45 @@ def test_a_backend_context_keeps_this_process_state_of_a_stepped_work(tmp_path: 
     with be.LocalBackend(2) as backend:
         first = backend.map(work, list(range(4)))
         second = backend.map(work, list(range(4)))
-        kept = (backend._own or {})[work]
+        kept = (backend._kept or {})[work]._own._state  # type: ignore[union-attr]
     mine = {s for _, p, s in first + second if p == me}
     assert mine == {id(kept)}  # set up once here, reused by the second map
     assert {p for _, p, _ in first + second} - {me}  # and the pool ran some
+
+
+# ------------------------------------------------------------------------------ streams
+@pytest.mark.parametrize("steps", [None, marked_square_steps], ids=["pool", "pool and this process"])
+def test_a_batch_submitted_ahead_runs_before_it_is_gathered(tmp_path: Path, steps: Any) -> None:
+    """Inside a with block, a stream's jobs start when submitted: the batch after the one being
+    gathered keeps the workers busy, and every gather returns its own batch's results in order."""
+    import time
+
+    work = be.Work(Folder, marked_square, (str(tmp_path),), steps=steps)
+    with be.LocalBackend(2) as backend:
+        stream = backend.stream(work)
+        first = stream.submit([0, 1])
+        ahead: list[list[int]] = []
+
+        def learner() -> Any:  # the other work of this process submits the next batch
+            yield
+            ahead.append(stream.submit([2, 3, 4, 5]))
+
+        assert stream.gather(first, learner()) == [(0, 0), (1, 1)]
+        t0 = time.monotonic()  # nobody gathers: the pool still starts the next batch
+        while not any((tmp_path / f"ran-{k}").exists() for k in (2, 3, 4, 5)) and time.monotonic() - t0 < 60:
+            time.sleep(0.01)
+        assert any((tmp_path / f"ran-{k}").exists() for k in (2, 3, 4, 5))
+        assert stream.gather(ahead[0]) == [(k, k * k) for k in (2, 3, 4, 5)]
+        assert backend.stream(work) is stream  # the Work's one stream in the block
+        with pytest.raises(ValueError, match=r"keys \[0, 1\] were never submitted or were gathered already"):
+            stream.gather(first)
+
+
+def test_a_stream_outside_a_with_block_runs_a_batch_when_gathered(tmp_path: Path) -> None:
+    backend = be.LocalBackend(2)
+    stream = backend.stream(be.Work(Folder, marked_square, (str(tmp_path),)))
+    seen: list[Any] = []
+    a, b = stream.submit([0, 1], seen.append), stream.submit([2, 3])
+    assert not list(tmp_path.glob("ran-*"))  # nothing started: no pool may outlive a call
+    assert stream.gather(b) == [(2, 4), (3, 9)] and not seen
+    assert stream.gather(a) == [(0, 0), (1, 1)] and seen == [(0, 0), (1, 1)]

@@ -26,7 +26,7 @@ import hashlib
 import time
 from collections.abc import Callable, Generator, Iterator, Sequence
 from dataclasses import dataclass
-from typing import Any
+from typing import Any, Protocol
 
 import numpy as np
 
@@ -225,20 +225,76 @@ def parallel_collector(task: Any, backend: Any, here: bool = True) -> Collector:
 
     Every job carries the round's network; the episodes equal :func:`local_collector`'s on the
     task's env, for any number of workers. Use the backend as a context manager around training,
-    so that a local pool stays up between rounds. On a local backend of W workers this process is
-    one of them (a pool of W − 1): it runs episodes a step at a time once the learner's steps
+    so that a local pool stays up between rounds — and so that rounds submitted ahead
+    (:func:`round_stream`) start at once. On a local backend of W workers this process is one of
+    them (a pool of W − 1): it runs episodes a step at a time once the learner's steps
     (``meanwhile``) are done, so that W busy processes share the W cores. ``here=False``: a pool of
     W, this process only learns (W + 1 busy processes: the earlier layout, kept for comparison).
     """
     from stiffrl.experiments.backends import Work
 
     steps = _actor_job_steps if here else None
-    work = Work(_ActorWorker, _run_actor_job, (task.to_yaml(),), "training episode", steps)
+    return _StreamCollector(
+        backend, Work(_ActorWorker, _run_actor_job, (task.to_yaml(),), "training episode", steps)
+    )
 
-    def collect(jobs: Sequence[ActorJob], meanwhile: Iterator[Any] | None = None) -> list[ActorEpisode]:
-        return backend.map(work, list(jobs), meanwhile=meanwhile)
 
-    return collect
+class _StreamCollector:
+    """A collector on a backend's :class:`~stiffrl.experiments.backends.Stream` of one Work: a
+    round collected at once (a call), or submitted ahead and gathered later."""
+
+    def __init__(self, backend: Any, work: Any) -> None:
+        self._backend, self._work = backend, work
+        self._stream: Any = None
+
+    def _live(self) -> Any:
+        if self._stream is None or getattr(self._stream, "closed", False):
+            self._stream = self._backend.stream(self._work)
+        return self._stream
+
+    def __call__(
+        self, jobs: Sequence[ActorJob], meanwhile: Iterator[Any] | None = None
+    ) -> list[ActorEpisode]:
+        stream = self._live()
+        return list(stream.gather(stream.submit(list(jobs)), meanwhile))
+
+    def submit(self, jobs: Sequence[ActorJob]) -> Any:
+        return self._live().submit(list(jobs))
+
+    def gather(self, ticket: Any, meanwhile: Iterator[Any] | None = None) -> list[ActorEpisode]:
+        return list(self._live().gather(ticket, meanwhile))
+
+
+class RoundStream(Protocol):
+    """Rounds of actor episodes: ``submit(jobs) → ticket`` now, ``gather(ticket, meanwhile)`` later."""
+
+    def submit(self, jobs: Sequence[ActorJob]) -> Any: ...
+
+    def gather(self, ticket: Any, meanwhile: Iterator[Any] | None = None) -> list[ActorEpisode]: ...
+
+
+class _CollectedWhenGathered:
+    """A plain collector as a :class:`RoundStream`: a round runs when it is gathered."""
+
+    def __init__(self, collect: Collector) -> None:
+        self._collect = collect
+
+    def submit(self, jobs: Sequence[ActorJob]) -> Any:
+        return list(jobs)
+
+    def gather(self, ticket: Any, meanwhile: Iterator[Any] | None = None) -> list[ActorEpisode]:
+        return self._collect(ticket, meanwhile)
+
+
+def round_stream(collect: Collector) -> RoundStream:
+    """``collect`` as a :class:`RoundStream`. :func:`parallel_collector`'s starts a round's
+    episodes when it is submitted (inside the backend's ``with`` block, on a local pool), so the
+    workers need not wait for the learner between rounds; any other collector runs a round when it
+    is gathered; a collector with ``submit`` and ``gather`` of its own is one already. The
+    episodes are the same either way."""
+    if callable(getattr(collect, "submit", None)) and callable(getattr(collect, "gather", None)):
+        return collect  # type: ignore[return-value]
+    return _CollectedWhenGathered(collect)
 
 
 def epsilons(start: float, decay: float, floor: float, n: int) -> list[float]:

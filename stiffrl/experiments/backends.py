@@ -165,6 +165,72 @@ class Backend(ABC):
             BackendError: a job whose worker process died more than ``retries`` times.
         """
 
+    def stream(self, work: Work) -> Stream:
+        """Jobs of ``work`` submitted ahead of the call that waits for them (:class:`Stream`).
+
+        This one runs a batch's jobs only when it is gathered (one :meth:`map` per gather); a
+        :class:`LocalBackend` on several processes starts them as soon as they are submitted.
+        """
+        return _MapStream(self, work)
+
+
+class Stream(ABC):
+    """Batches of one :class:`Work`'s jobs: :meth:`submit` a batch, later :meth:`gather` it.
+
+    Work submitted may run while earlier batches are gathered, so that workers need not wait
+    for the caller between batches (training rounds whose jobs are known before the round
+    before has finished). Every job's result depends on the job alone, as with :meth:`Backend.map`.
+    """
+
+    @abstractmethod
+    def submit(self, jobs: Sequence[Any], on_result: Callable[[Any], None] | None = None) -> list[int]:
+        """Queue ``jobs`` (after those submitted before); return their keys for :meth:`gather`.
+        ``on_result`` is called with each result in this process: as it arrives, in whichever
+        gather that is (a stream that runs a batch when gathered: once the batch is in)."""
+
+    @abstractmethod
+    def gather(self, keys: Sequence[int], meanwhile: Iterator[Any] | None = None) -> list[Any]:
+        """Wait for the jobs ``keys`` and return their results in that order; run ``meanwhile``
+        (this process's other work, which may :meth:`submit` more) to its end first or beside.
+
+        Raises:
+            KeyboardInterrupt: with ``partial``, the results of ``keys`` finished so far.
+            BackendError: a job whose worker process died more than ``retries`` times.
+        """
+
+    def close(self) -> None:  # noqa: B027 - nothing to give back by default
+        """Stop what runs and give the workers back."""
+
+
+class _MapStream(Stream):
+    """A stream that runs a batch when it is gathered, as one :meth:`Backend.map` of its jobs."""
+
+    def __init__(self, backend: Backend, work: Work) -> None:
+        self._backend, self._work = backend, work
+        self._jobs: dict[int, tuple[Any, Callable[[Any], None] | None]] = {}
+        self._next = 0
+
+    def submit(self, jobs: Sequence[Any], on_result: Callable[[Any], None] | None = None) -> list[int]:
+        keys = list(range(self._next, self._next + len(jobs)))
+        self._next += len(jobs)
+        self._jobs.update({k: (job, on_result) for k, job in zip(keys, jobs, strict=True)})
+        return keys
+
+    def gather(self, keys: Sequence[int], meanwhile: Iterator[Any] | None = None) -> list[Any]:
+        _check_keys(keys, self._jobs)
+        batch = [self._jobs.pop(k) for k in keys]
+        results = self._backend.map(self._work, [job for job, _ in batch], meanwhile=meanwhile)
+        for (_, on_result), result in zip(batch, results, strict=True):
+            if on_result is not None:  # here: once the batch is in
+                on_result(result)
+        return results
+
+
+def _check_keys(keys: Sequence[int], known: Any) -> None:
+    unknown = [k for k in keys if k not in known]
+    if unknown:
+        raise ValueError(f"gather: keys {unknown} were never submitted or were gathered already")
+
 
 def _drain(steps: Iterator[Any] | None) -> None:
     for _ in steps or ():
@@ -226,8 +292,8 @@ class _OwnSlot:
     """This process as one of a :class:`LocalBackend`'s workers (a :class:`Work` with ``steps``):
     the work's state, set up here on first use, and the job it is running, a piece per call."""
 
-    def __init__(self, backend: LocalBackend, work: Work) -> None:
-        self._backend, self._work = backend, work
+    def __init__(self, work: Work) -> None:
+        self._work = work
         self._state: Any = _NOT_SET
         self._job: tuple[int, Iterator[Any]] | None = None
 
@@ -237,7 +303,7 @@ class _OwnSlot:
 
     def start(self, k: int, job: Any) -> None:
         if self._state is _NOT_SET:
-            self._state = self._backend._own_state(self._work)
+            self._state = self._work.setup(*self._work.args)
         assert self._work.steps is not None
         self._job = (k, iter(self._work.steps(self._state, job)))
 
@@ -250,18 +316,144 @@ class _OwnSlot:
         except StopIteration as stop:
             self._job = None
             return k, stop.value
+        except BaseException:
+            self._job = None
+            raise
         return None
 
     def close(self) -> None:
-        """Stop the job in hand (an exception or Ctrl-C elsewhere); give the state back."""
+        """Stop the job in hand; close the state."""
         if self._job is not None:
             close = getattr(self._job[1], "close", None)
             if callable(close):
                 close()
             self._job = None
         if self._state is not _NOT_SET:
-            self._backend._own_done(self._work, self._state)
+            _close(self._state)
             self._state = _NOT_SET
+
+
+class _PoolStream(Stream):
+    """A :class:`LocalBackend`'s stream on a process pool (and this process, for a stepped work).
+
+    Jobs go to the pool's processes in the order submitted, at most one per process in flight (so
+    that when the pool breaks, the jobs lost are exactly those that were running); they are
+    dispatched whenever this stream gets control: in :meth:`submit` and in every :meth:`gather`,
+    between the steps of its ``meanwhile`` and of the job this process runs.
+    """
+
+    def __init__(self, backend: LocalBackend, work: Work) -> None:
+        self._backend, self._work = backend, work
+        self._slots = backend._slots(work)
+        self._pool: ProcessPoolExecutor | None = None
+        self._own = _OwnSlot(work) if work.steps is not None else None
+        self._jobs: dict[int, Any] = {}
+        self._callbacks: dict[int, Callable[[Any], None]] = {}
+        self._pending: deque[int] = deque()
+        self._running: dict[Future[Any], int] = {}
+        self._done: dict[int, Any] = {}
+        self._deaths: dict[int, int] = {}
+        self._next = 0
+        self.failed = False  # a job, the other work or Ctrl-C raised: closed, not to be kept
+        self.closed = False
+
+    def submit(self, jobs: Sequence[Any], on_result: Callable[[Any], None] | None = None) -> list[int]:
+        keys = list(range(self._next, self._next + len(jobs)))
+        self._next += len(jobs)
+        for k, job in zip(keys, jobs, strict=True):
+            self._jobs[k] = job
+            if on_result is not None:
+                self._callbacks[k] = on_result
+        self._pending.extend(keys)
+        self._guarded(self._dispatch)
+        return keys
+
+    def gather(self, keys: Sequence[int], meanwhile: Iterator[Any] | None = None) -> list[Any]:
+        want = list(keys)
+        _check_keys(want, self._jobs.keys() | self._done.keys())
+        try:
+            self._guarded(lambda: self._run(want, meanwhile))
+        except KeyboardInterrupt as exc:
+            raise _interrupted(exc, {k: self._done[k] for k in want if k in self._done}) from None
+        return [self._done.pop(k) for k in want]
+
+    def close(self) -> None:
+        self.closed = True
+        if self._pool is not None:
+            pool, self._pool = self._pool, None
+            if self._running or self.failed:
+                _kill_pool(pool)
+            else:
+                pool.shutdown(wait=True)  # idle workers: let them exit on their own
+        self._running.clear()
+        if self._own is not None:
+            self._own.close()
+
+    # ------------------------------------------------------------------ internals
+    def _guarded(self, what: Callable[[], None]) -> None:
+        """Run ``what``; on any exception (a job's, the other work's, Ctrl-C) the stream is done."""
+        try:
+            what()
+        except BaseException:
+            self.failed = True
+            self.close()
+            raise
+
+    def _dispatch(self) -> None:
+        while self._pending and len(self._running) < self._slots:
+            if self._pool is None:
+                self._pool = self._backend._new_pool(self._work, self._slots)
+            k = self._pending.popleft()
+            self._running[self._pool.submit(_pool_run, self._jobs[k])] = k
+
+    def _finish(self, k: int, result: Any) -> None:
+        del self._jobs[k]
+        self._done[k] = result
+        cb = self._callbacks.pop(k, None)
+        if cb is not None:
+            cb(result)
+
+    def _collect(self, finished: set[Future[Any]]) -> None:
+        broken = False
+        for fut in finished:
+            if isinstance(fut.exception(), BrokenProcessPool):
+                broken = True
+                continue
+            self._finish(self._running.pop(fut), fut.result())  # a job's own exception propagates
+        if broken:
+            self._backend.lost_workers += 1
+            lost = sorted(self._running.values())
+            for k in lost:
+                self._deaths[k] = self._deaths.get(k, 0) + 1
+                if self._deaths[k] > self._backend.retries:
+                    raise _gave_up(self._work, k, self._deaths[k])
+            self._pending.extendleft(reversed(lost))
+            self._running.clear()
+            assert self._pool is not None
+            pool, self._pool = self._pool, None
+            _kill_pool(pool)
+
+    def _run(self, want: list[int], meanwhile: Iterator[Any] | None) -> None:
+        steps = meanwhile  # None once exhausted
+        own = self._own
+        while steps is not None or any(k not in self._done for k in want):
+            self._dispatch()
+            if steps is not None:  # a step of this process's other work, then a look
+                if next(steps, _END) is _END:
+                    steps = None
+                self._collect({f for f in self._running if f.done()})
+            elif own is not None and (own.busy or self._pending):  # a piece of a job here
+                if not own.busy:
+                    k = self._pending.popleft()
+                    own.start(k, self._jobs[k])
+                result = own.step()
+                if result is not None:
+                    self._finish(*result)
+                self._collect({f for f in self._running if f.done()})
+            else:
+                finished, _ = wait(self._running, return_when=FIRST_COMPLETED)
+                self._collect(finished)
+        self._dispatch()  # what was submitted meanwhile starts now, not at the next gather
 
 
 class LocalBackend(Backend):
@@ -276,24 +468,19 @@ class LocalBackend(Backend):
 
     def __init__(self, workers: int = 1, retries: int = DEFAULT_RETRIES) -> None:
         super().__init__(workers, retries)
-        #: while used as a context manager: the worker pool of each Work, kept across map calls
-        #: (rounds of training actors would otherwise pay the spawn and the env build every round)
-        self._kept: dict[Work, ProcessPoolExecutor] | None = None
-        #: while used as a context manager: this process's state of each Work with ``steps``
-        self._own: dict[Work, Any] | None = None
+        #: while used as a context manager: each Work's stream (its worker pool, and this process's
+        #: state of a stepped work), kept across map calls (rounds of training actors would
+        #: otherwise pay the spawn and the env build every round)
+        self._kept: dict[Work, _PoolStream] | None = None
 
     def __enter__(self) -> LocalBackend:
         self._kept = {}
-        self._own = {}
         return self
 
     def __exit__(self, *exc: object) -> None:
         kept, self._kept = self._kept or {}, None
-        own, self._own = self._own or {}, None
-        for pool in kept.values():
-            pool.shutdown(wait=True)
-        for state in own.values():
-            _close(state)
+        for stream in kept.values():
+            stream.close()
 
     def describe(self) -> str:
         return "this process" if self.workers == 1 else f"{self.workers} local processes"
@@ -302,20 +489,6 @@ class LocalBackend(Backend):
         """Processes of ``work``'s pool: ``workers``, less this process for a stepped work."""
         return self.workers - 1 if work.steps is not None else self.workers
 
-    def _own_state(self, work: Work) -> Any:
-        """This process's state of ``work``: the kept one, or a new one."""
-        if self._own is not None and _hashable(work) and work in self._own:
-            return self._own.pop(work)
-        return work.setup(*work.args)
-
-    def _own_done(self, work: Work, state: Any) -> None:
-        if self._own is not None and _hashable(work):
-            self._own[work] = state  # the next map of this work in the context reuses it
-            while len(self._own) > KEPT_POOLS:
-                _close(self._own.pop(next(iter(self._own))))
-        else:
-            _close(state)
-
     def _new_pool(self, work: Work, slots: int) -> ProcessPoolExecutor:
         import multiprocessing as mp
 
@@ -323,23 +496,23 @@ class LocalBackend(Backend):
             max_workers=slots, mp_context=mp.get_context("spawn"), initializer=_pool_init, initargs=(work,)
         )
 
-    def _take_pool(self, work: Work, slots: int) -> tuple[ProcessPoolExecutor, int]:
-        """A pool for ``work``: the kept one (all its slots) or a new one of ``slots``."""
-        if self._kept is None or not _hashable(work):
-            return self._new_pool(work, slots), slots
-        pool = self._kept.pop(work, None)
-        return (pool or self._new_pool(work, self._slots(work))), self._slots(work)
+    def stream(self, work: Work) -> Stream:
+        """Inside a ``with`` block on several processes: the Work's one stream, whose jobs start
+        when submitted (its pool and this process's state kept across calls; the two most recently
+        used Works keep theirs). Otherwise :meth:`Backend.stream`'s (a batch runs when gathered)."""
+        if self.workers <= 1 or self._kept is None or not _hashable(work):
+            return _MapStream(self, work)  # outside a with block: nothing may outlive the call
+        stream = self._kept.pop(work, None)
+        if stream is None or stream.closed:
+            stream = _PoolStream(self, work)
+        self._kept[work] = stream  # the most recently used last
+        while len(self._kept) > KEPT_POOLS:  # a Work seen once (its args changed) must not pile up
+            self._kept.pop(next(iter(self._kept))).close()
+        return stream
 
-    def _give_back(self, work: Work, pool: ProcessPoolExecutor, clean: bool) -> None:
-        if not clean:
-            _kill_pool(pool)
-        elif self._kept is not None and _hashable(work):
-            self._kept[work] = pool  # idle workers, their state set up: the next map reuses them
-            while len(self._kept) > KEPT_POOLS:  # a Work seen once (its args changed) must not pile up
-                oldest = next(iter(self._kept))
-                self._kept.pop(oldest).shutdown(wait=True)
-        else:
-            pool.shutdown(wait=True)  # the workers are idle: let them exit on their own
+    def _forget(self, work: Work, stream: Stream) -> None:
+        if self._kept is not None and _hashable(work) and self._kept.get(work) is stream:
+            del self._kept[work]
 
     def map(
         self,
@@ -348,17 +521,25 @@ class LocalBackend(Backend):
         on_result: Callable[[Any], None] | None = None,
         meanwhile: Iterator[Any] | None = None,
     ) -> list[Any]:
-        done: dict[int, Any] = {}
-        try:
-            # one job and no kept pool: not worth starting one
-            if self.workers <= 1 or (len(jobs) <= 1 and self._kept is None):
+        # one process, or one job and no kept pool (not worth starting one): in this process
+        if self.workers <= 1 or (len(jobs) <= 1 and self._kept is None):
+            done: dict[int, Any] = {}
+            try:
                 _drain(meanwhile)  # one process: the other work first, then the jobs (no overlap)
                 self._in_process(work, jobs, done, on_result)
-            else:
-                self._pool(work, jobs, done, on_result, meanwhile)
-        except KeyboardInterrupt as exc:
-            raise _interrupted(exc, done) from None
-        return [done[k] for k in range(len(jobs))]
+            except KeyboardInterrupt as exc:
+                raise _interrupted(exc, done) from None
+            return [done[k] for k in range(len(jobs))]
+        kept = self._kept is not None and _hashable(work)
+        stream = self.stream(work) if kept else _PoolStream(self, work)
+        assert isinstance(stream, _PoolStream)
+        try:
+            return stream.gather(stream.submit(jobs, on_result), meanwhile)
+        finally:
+            if stream.failed:
+                self._forget(work, stream)
+            elif not kept:
+                stream.close()
 
     @staticmethod
     def _in_process(
@@ -372,73 +553,6 @@ class LocalBackend(Backend):
                     on_result(done[k])
         finally:
             _close(state)
-
-    def _pool(
-        self,
-        work: Work,
-        jobs: Sequence[Any],
-        done: dict[int, Any],
-        on_result: Callable[[Any], None] | None,
-        meanwhile: Iterator[Any] | None = None,
-    ) -> None:
-        steps = meanwhile  # None once exhausted
-        own = _OwnSlot(self, work) if work.steps is not None else None
-        pending = deque(range(len(jobs)))
-        deaths = [0] * len(jobs)
-
-        def finish(k: int, result: Any) -> None:
-            done[k] = result
-            if on_result is not None:
-                on_result(result)
-
-        try:
-            while pending or (own is not None and own.busy):
-                pool, slots = self._take_pool(work, min(self._slots(work), len(jobs)))
-                running: dict[Future[Any], int] = {}
-                clean = False
-                try:
-                    broken = False
-                    # At most one job per worker in flight: when the pool breaks, the jobs lost are
-                    # exactly those that were running.
-                    while (pending or running or (own is not None and own.busy)) and not broken:
-                        while pending and len(running) < slots:
-                            k = pending.popleft()
-                            running[pool.submit(_pool_run, jobs[k])] = k
-                        if steps is not None:  # a step of this process's own work, then a look
-                            if next(steps, _END) is _END:
-                                steps = None
-                            finished = {f for f in running if f.done()}
-                        elif own is not None and (own.busy or pending):  # a piece of a job here
-                            if not own.busy:
-                                k = pending.popleft()
-                                own.start(k, jobs[k])
-                            result = own.step()
-                            if result is not None:
-                                finish(*result)
-                            finished = {f for f in running if f.done()}
-                        else:
-                            finished, _ = wait(running, return_when=FIRST_COMPLETED)
-                        for fut in finished:
-                            if isinstance(fut.exception(), BrokenProcessPool):
-                                broken = True
-                                continue
-                            k = running.pop(fut)
-                            finish(k, fut.result())  # a job's own exception propagates
-                    if broken:
-                        self.lost_workers += 1
-                        lost = sorted(running.values())
-                        for k in lost:
-                            deaths[k] += 1
-                            if deaths[k] > self.retries:
-                                raise _gave_up(work, k, deaths[k])
-                        pending.extendleft(reversed(lost))
-                    clean = not broken
-                finally:
-                    self._give_back(work, pool, clean)
-        finally:
-            if own is not None:
-                own.close()
-        _drain(steps)  # no jobs (or all of them done before it)
 
 
 # -------------------------------------------------------------------------------------- ray

@@ -57,7 +57,16 @@ from stiffrl.agents.dqn import (
 )
 from stiffrl.atomic import atomic_target, atomic_write_text
 from stiffrl.config import DQNConfig, HoleErrorDistribution, Task, task_from_yaml_text
-from stiffrl.experiments.actors import ActorEpisode, ActorJob, Collector, drain, epsilons, local_collector
+from stiffrl.experiments.actors import (
+    ActorEpisode,
+    ActorJob,
+    Collector,
+    RoundStream,
+    drain,
+    epsilons,
+    local_collector,
+    round_stream,
+)
 from stiffrl.experiments.backends import Backend, Work
 from stiffrl.experiments.focus import ERROR_COLUMNS, draw_focus, failure_rates
 from stiffrl.io.trainlog import TrainLog
@@ -434,11 +443,14 @@ def _round_size(run: _Run, start: int) -> int:
     return k - start
 
 
-def _round_jobs(agent: DQNAgent, run: _Run, seed: int, start: int, weights: bytes) -> list[ActorJob]:
+def _round_jobs(
+    agent: DQNAgent, run: _Run, seed: int, start: int, weights: bytes, learnt: int | None = None
+) -> list[ActorJob]:
     """The jobs of the round from episode ``start``, acting with ``weights``. ε continues the
-    per-episode schedule from the agent's, which has learnt ``run.done`` ≤ ``start`` episodes."""
+    per-episode schedule from the agent's, which has learnt ``learnt`` (default ``run.done``) ≤
+    ``start`` episodes."""
     cfg = run.cfg
-    n, ahead = _round_size(run, start), start - run.done
+    n, ahead = _round_size(run, start), start - (run.done if learnt is None else learnt)
     eps = epsilons(agent.epsilon, cfg.epsilon_decay, cfg.epsilon_min, ahead + n)[ahead:]
     errors = _focus_errors(run, seed, start, n)
     return [
@@ -496,15 +508,17 @@ def _train_round(
 @dataclass
 class _Pipeline:
     """``dqn.pipeline``'s state between rounds: the round collected but not learnt yet (its jobs and
-    episodes), or None before the first round of a session. ``run.actor_policy`` holds the weights
-    that round acted with, so that a checkpoint can collect it again."""
+    episodes) and the round after it, submitted to the actors but not gathered (its jobs and
+    ticket); None before the first round of a session (or past the run's end). ``run.actor_policy``
+    holds the weights the round in hand acted with, so that a checkpoint can collect it again."""
 
     in_hand: tuple[list[ActorJob], list[ActorEpisode]] | None = None
+    ahead: tuple[list[ActorJob], Any] | None = None
 
 
 def _pipelined_round(
     agent: DQNAgent,
-    collect: Collector,
+    rounds: RoundStream,
     run: _Run,
     seed: int,
     record_steps: bool,
@@ -512,37 +526,60 @@ def _pipelined_round(
     pipe: _Pipeline,
 ) -> tuple[list[_Episode], bytes]:
     """Learn the round in hand while the actors collect the next one with the weights from before
-    that learning (one round stale); return the learnt episodes and the next round's weights.
+    that learning (one round stale); add the learnt episodes to the log; return them and the next
+    round's weights.
 
-    The first round of a session is collected first (with ``run.actor_policy``) and nothing is
-    learnt meanwhile. Every round's episodes depend only on its jobs, so the run is the same for
-    any collector; what it overlaps with what depends on the collector alone.
+    The round after the next is submitted as soon as this learning is done (its jobs need only
+    these weights and the log up to this round), so that the actors go on with it while the next
+    round's last episodes finish — no barrier between rounds. The first round of a session is
+    collected first (with ``run.actor_policy``) and nothing is learnt meanwhile. Every round's
+    episodes depend only on its jobs, so the run is the same for any collector; what it overlaps
+    with what depends on the collector alone.
     """
     if run.actor_policy is None:
         raise TrainError("dqn.pipeline: no actor weights for the next round (a checkpoint without them?)")
+    # the next round acts with the (online) weights from before this learning
+    weights = policy_bytes(agent, online=True)
     if pipe.in_hand is None:
         jobs = _round_jobs(agent, run, seed, run.done, run.actor_policy)
-        pipe.in_hand = (jobs, collect(jobs))
+        ticket = rounds.submit(jobs)
+        pipe.ahead = _submit_round(agent, run, seed, run.done + len(jobs), weights, rounds, run.done)
+        pipe.in_hand = (jobs, rounds.gather(ticket))
     jobs, episodes = pipe.in_hand
+    following, after = pipe.ahead, None
     out: list[_Episode] = []
 
     def learn() -> Iterator[None]:
+        nonlocal after
         for job, ep in zip(jobs, episodes, strict=True):
             yield from _learn_episode_steps(agent, ep, job, run.clock, record_steps, episode_info, out)
             yield
+        for learnt in out:  # before the round after next reads the log (dqn.focus)
+            run.log.add_episode(learnt.row, learnt.extra, learnt.actions, learnt.rewards)
+        if following is not None:  # the round after next, with the weights after this learning
+            done = run.done + len(jobs)
+            start = done + len(following[0])
+            after = _submit_round(agent, run, seed, start, policy_bytes(agent, online=True), rounds, done)
 
-    # the next round acts with the (online) weights from before this learning
-    weights = policy_bytes(agent, online=True)
-    start = run.done + len(jobs)
-    if start < run.episodes:
-        next_jobs = _round_jobs(agent, run, seed, start, weights)
-        steps = learn()
-        pipe.in_hand = (next_jobs, collect(next_jobs, steps))
+    steps = learn()
+    if following is not None:
+        pipe.in_hand = (following[0], rounds.gather(following[1], steps))
         drain(steps)  # a collector that left some of it
+        pipe.ahead = after
     else:
-        drain(learn())
-        pipe.in_hand = None
+        drain(steps)
+        pipe.in_hand = pipe.ahead = None
     return out, weights
+
+
+def _submit_round(
+    agent: DQNAgent, run: _Run, seed: int, start: int, weights: bytes, rounds: RoundStream, learnt: int
+) -> tuple[list[ActorJob], Any] | None:
+    """Submit the round from episode ``start`` (None past the run's end): its jobs and ticket."""
+    if start >= run.episodes:
+        return None
+    jobs = _round_jobs(agent, run, seed, start, weights, learnt)
+    return jobs, rounds.submit(jobs)
 
 
 LEARN_STEP = 32
@@ -878,6 +915,7 @@ def train(
             recent_success = ep_cols["success"][-ROLLING_WINDOW:].tolist()
             recent_return = ep_cols["return"][-ROLLING_WINDOW:].tolist()
             collect = collector or local_collector(env)
+            rounds = round_stream(collect)
             pipe = _Pipeline()
             if cfg.pipeline and run.actor_policy is None:
                 # a fresh run: round 0 acts with the initial weights
@@ -893,13 +931,14 @@ def train(
                     next_policy = None
                 elif cfg.pipeline:  # learn one round while the actors collect the next
                     batch, next_policy = _pipelined_round(
-                        agent, collect, run, seed, record_steps, episode_info, pipe
+                        agent, rounds, run, seed, record_steps, episode_info, pipe
                     )
                 else:  # a round of actors with this round's weights, then the learner
                     batch = _train_round(agent, collect, run, seed, record_steps, episode_info)
                     next_policy = None
-                for ep in batch:
-                    run.log.add_episode(ep.row, ep.extra, ep.actions, ep.rewards)
+                if not (cfg.pipeline and cfg.actors > 1):  # the pipeline logged its round itself
+                    for ep in batch:
+                        run.log.add_episode(ep.row, ep.extra, ep.actions, ep.rewards)
                 run.done += len(batch)
                 if next_policy is not None:
                     run.actor_policy = next_policy

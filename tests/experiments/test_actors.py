@@ -371,3 +371,43 @@ def test_an_averaged_greedy_policy_changes_the_evaluations_only(tmp_path: Path, 
     train(Corridor, "corridor", avg, cfg.eval_every_episodes, 2, tmp_path / "split", record_steps=True)
     train(Corridor, "corridor", avg, 11, 2, tmp_path / "split", record_steps=True, resume=True)
     _assert_same_run(tmp_path / "avg", tmp_path / "split")
+
+
+class EagerStream:
+    """A collector that runs a round when it is submitted, as a pool of workers starts it — last
+    episode first, a fresh env each — and keeps a log of the submits and gathers."""
+
+    def __init__(self) -> None:
+        self.events: list[tuple[str, int]] = []
+        self._rounds: dict[int, list[ActorEpisode]] = {}
+
+    def __call__(self, jobs: Sequence[ActorJob], meanwhile: Iterator[Any] | None = None) -> Any:
+        return self.gather(self.submit(jobs), meanwhile)
+
+    def submit(self, jobs: Sequence[ActorJob]) -> int:
+        first = jobs[0].index
+        self.events.append(("submit", first))
+        done = {job.index: run_actor_episode(Corridor(), _Greedy(), job) for job in reversed(jobs)}
+        self._rounds[first] = [done[job.index] for job in jobs]
+        return first
+
+    def gather(self, ticket: int, meanwhile: Iterator[Any] | None = None) -> list[ActorEpisode]:
+        drain(meanwhile)
+        self.events.append(("gather", ticket))
+        return self._rounds.pop(ticket)
+
+
+def test_the_pipeline_submits_the_round_after_next_before_the_next_is_gathered(tmp_path: Path) -> None:
+    """With a collector that starts rounds when they are submitted, round r + 2 goes to the actors
+    as soon as round r is learnt, before round r + 1 is waited for — and the run is the one
+    collected round by round in this process."""
+    stream = EagerStream()
+    train(Corridor, "corridor", PIPE3, 11, 2, tmp_path / "a", record_steps=True)
+    train(Corridor, "corridor", PIPE3, 11, 2, tmp_path / "b", record_steps=True, collector=stream)
+    _assert_same_run(tmp_path / "a", tmp_path / "b")
+    # rounds of 3 cut at the evaluations after episodes 4, 8 and 11: from episodes 0, 3, 4, 7, 8
+    assert [k for e, k in stream.events if e == "submit"] == [0, 3, 4, 7, 8]
+    at = {event: i for i, event in enumerate(stream.events)}
+    assert at["submit", 0] < at["submit", 3] < at["gather", 0]  # a session's first two rounds at once
+    for r, r1, r2 in [(0, 3, 4), (3, 4, 7), (4, 7, 8)]:
+        assert at["gather", r] < at["submit", r2] < at["gather", r1]
