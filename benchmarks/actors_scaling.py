@@ -36,7 +36,7 @@ import torch
 
 from stiffrl.config import load_task
 from stiffrl.experiments import train as tr
-from stiffrl.experiments.actors import ActorEpisode, ActorJob, Collector, parallel_collector
+from stiffrl.experiments.actors import ActorEpisode, ActorJob, parallel_collector
 from stiffrl.experiments.backends import LocalBackend
 from stiffrl.io.trainlog import differing_columns, read_trainlog
 
@@ -64,19 +64,29 @@ def _timed_steps(steps: Iterator[Any], acc: list[float]) -> Iterator[Any]:
         yield x
 
 
-def _timed_collector(collect: Collector, times: _Times) -> Collector:
-    def timed(jobs: Sequence[ActorJob], meanwhile: Iterator[Any] | None = None) -> list[ActorEpisode]:
+class _TimedCollector:
+    """A collector (and round stream) that times every gather: its wall, the learner's steps in
+    it, the episodes' walls."""
+
+    def __init__(self, collect: Any, times: _Times) -> None:
+        self._collect, self._times = collect, times
+
+    def __call__(self, jobs: Sequence[ActorJob], meanwhile: Iterator[Any] | None = None) -> Any:
+        return self.gather(self.submit(jobs), meanwhile)
+
+    def submit(self, jobs: Sequence[ActorJob]) -> Any:
+        return self._collect.submit(jobs)
+
+    def gather(self, ticket: Any, meanwhile: Iterator[Any] | None = None) -> list[ActorEpisode]:
         acc = [0.0]
         t0 = time.perf_counter()
-        out = collect(jobs, _timed_steps(meanwhile, acc) if meanwhile is not None else None)
-        times.collect.append(time.perf_counter() - t0)
-        times.meanwhile.append(acc[0])
+        out = self._collect.gather(ticket, _timed_steps(meanwhile, acc) if meanwhile is not None else None)
+        self._times.collect.append(time.perf_counter() - t0)
+        self._times.meanwhile.append(acc[0])
         walls = [e.wall_s for e in out]
-        times.slowest.append(max(walls, default=0.0))
-        times.episodes.append(sum(walls))
+        self._times.slowest.append(max(walls, default=0.0))
+        self._times.episodes.append(sum(walls))
         return out
-
-    return timed
 
 
 def _timed_evaluator(evaluate: Callable[..., Any], times: _Times) -> Callable[..., Any]:
@@ -98,7 +108,7 @@ def _run(
     with LocalBackend(workers) as engine:
         collector = evaluator = None
         if workers > 1:  # as the CLI wires it: actors and evaluations on the same worker processes
-            collector = _timed_collector(parallel_collector(task, engine, here=here), times)
+            collector = _TimedCollector(parallel_collector(task, engine, here=here), times)
             evaluator = _timed_evaluator(tr.collector_evaluator(collector), times)
         t0 = time.perf_counter()
         result = tr.train_task(task, seed, run_dir, episodes, collector=collector, evaluator=evaluator)
@@ -122,8 +132,9 @@ def _breakdown(wall: float, times: _Times, result: Any, workers: int, here: bool
     waiting = sum(c - m for c, m in zip(times.collect[:rounds], times.meanwhile[:rounds], strict=True))
     learner_in_rounds = sum(times.meanwhile[:rounds])
     learner_alone = result.time_in_learning_s - learner_in_rounds
-    # worker-seconds of the rounds' collect calls not spent in an episode (dispatch, imbalance, the
-    # learner's steps outlasting the round); the pool's start is not counted
+    # worker-seconds of the rounds' gathers not spent in an episode (dispatch, imbalance, the
+    # learner's steps outlasting the round), summed over the run (a round submitted ahead runs
+    # some of its episodes in the gather before); the pool's start is not counted
     idle = sum(workers * c - e for c, e in zip(times.collect[:rounds], times.episodes[:rounds], strict=True))
     idle -= workers * first_start + (learner_in_rounds if here else 0.0)
     after = "actors (episodes here included)" if here else "waiting for the actors"

@@ -770,12 +770,14 @@ class FocusConfig(_Model):
     probability proportional to the cell's failure rate over its last ``window`` training episodes
     ((failures + 1) / (episodes + 2), so an unseen cell counts as 1/2) — prioritised sampling of
     the task's own distribution in the space of the unobserved hole error. The other episodes, and
-    every held-out evaluation, draw from the task's distribution as before.
+    every held-out evaluation, draw from the task's distribution as before. ``power`` sharpens the
+    choice: a cell's weight is its failure rate to that power (1: in proportion).
     """
 
     fraction: FiniteFloat = Field(0.5, gt=0, le=1)
     bins: int = Field(7, ge=1, le=50)
     window: int = Field(20, ge=1)
+    power: FiniteFloat = Field(1.0, gt=0, le=20)
 
 
 class DQNConfig(_Model):

@@ -96,6 +96,11 @@ def test_a_focused_draw_lies_in_a_cell_chosen_by_its_failure_rate() -> None:
     half = FocusConfig(fraction=0.3, bins=3)
     focused = [draw_focus(half, SQUARE, 1, i, rates) is not None for i in range(1000)]
     assert 0.25 < np.mean(focused) < 0.35
+    # power 3: weights 6³ against 8 × 1³, so cell 5 gets 216/224 of the draws
+    sharp = FocusConfig(fraction=1.0, bins=3, window=5, power=3.0)
+    draws = np.array([draw_focus(sharp, SQUARE, 0, i, rates) for i in range(600)])
+    share = float(np.mean(cell_of(SQUARE, 3, draws[:, 0], draws[:, 1]) == 5))
+    assert 216 / 224 - 0.03 < share <= 1.0
 
 
 # ------------------------------------------------------------------------------------- a run
