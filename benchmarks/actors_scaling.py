@@ -6,7 +6,8 @@
 For each schedule (``rounds``: ``dqn.pipeline: false``, every round acts with the weights after all
 earlier rounds; ``pipeline``: ``dqn.pipeline: true``, the learner learns round r while the actors
 collect round r+1) and each worker count, trains ``--episodes`` episodes of the task with
-``dqn.actors`` set to ``--actors`` (one greedy evaluation, of ``--eval-episodes``, at the end), the
+``dqn.actors`` set to ``--actors`` (one greedy evaluation, of ``--eval-episodes``, at the end; or,
+with ``--task-evaluations``, the task's own, as in a real run), the
 way ``stiffrl train --workers W`` does (``--layouts shared``: W − 1 pool processes and this one,
 which learns, then runs episodes itself; ``pool``: W pool processes and the learner beside them, the
 layout before session 16), ``--repeats`` times (the worker counts interleaved, so that
@@ -50,6 +51,7 @@ class _Times:
     slowest: list[float] = field(default_factory=list)  # the round's slowest episode (worker wall)
     episodes: list[float] = field(default_factory=list)  # the round's episodes' worker walls, summed
     evaluation: float = 0.0
+    evaluating: bool = False  # a gather of the evaluation's: not a round
 
 
 def _timed_steps(steps: Iterator[Any], acc: list[float]) -> Iterator[Any]:
@@ -78,6 +80,8 @@ class _TimedCollector:
         return self._collect.submit(jobs)
 
     def gather(self, ticket: Any, meanwhile: Iterator[Any] | None = None) -> list[ActorEpisode]:
+        if self._times.evaluating:
+            return self._collect.gather(ticket, meanwhile)
         acc = [0.0]
         t0 = time.perf_counter()
         out = self._collect.gather(ticket, _timed_steps(meanwhile, acc) if meanwhile is not None else None)
@@ -92,7 +96,11 @@ class _TimedCollector:
 def _timed_evaluator(evaluate: Callable[..., Any], times: _Times) -> Callable[..., Any]:
     def timed(agent: Any, seeds: Sequence[int]) -> Any:
         t0 = time.perf_counter()
-        out = evaluate(agent, seeds)
+        times.evaluating = True
+        try:
+            out = evaluate(agent, seeds)
+        finally:
+            times.evaluating = False
         times.evaluation += time.perf_counter() - t0
         return out
 
@@ -126,8 +134,7 @@ def _pool_start(times: _Times, workers: int) -> float:
 def _breakdown(wall: float, times: _Times, result: Any, workers: int, here: bool) -> str:
     """Where a run on worker processes spent its wall time (``here``: this process is one of the
     ``workers``, its learner's steps are work of a worker, not idleness)."""
-    n_eval = 1  # the evaluation's collect call is the last one
-    rounds = len(times.collect) - n_eval
+    rounds = len(times.collect)  # the evaluations' gathers are not counted there
     first_start = _pool_start(times, workers)
     waiting = sum(c - m for c, m in zip(times.collect[:rounds], times.meanwhile[:rounds], strict=True))
     learner_in_rounds = sum(times.meanwhile[:rounds])
@@ -175,6 +182,12 @@ def main() -> int:
         " processes and the learner beside them, the earlier layout), or both (comma-separated)",
     )
     ap.add_argument("--eval-episodes", type=int, default=2)
+    ap.add_argument(
+        "--task-evaluations",
+        action="store_true",
+        help="keep the task's greedy evaluations (eval_every_episodes, eval_episodes), as a real run"
+        " has them, instead of one of --eval-episodes at the end",
+    )
     ap.add_argument("--seed", type=int, default=1)
     args = ap.parse_args()
     torch.set_num_threads(1)
@@ -197,8 +210,11 @@ def main() -> int:
                 update={
                     "actors": args.actors,
                     "pipeline": schedule == "pipeline",
-                    "eval_every_episodes": args.episodes,
-                    "eval_episodes": args.eval_episodes,
+                    **(
+                        {}
+                        if args.task_evaluations
+                        else {"eval_every_episodes": args.episodes, "eval_episodes": args.eval_episodes}
+                    ),
                 }
             )
             task = base_task.model_copy(update={"dqn": dqn})

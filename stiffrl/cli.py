@@ -1246,18 +1246,23 @@ def serve_cmd(
         token = sv.read_token_file(token_file) if token_file is not None else None
         cfg = sv.ServerConfig(host, port, token, max_connections, frame_timeout_s, 5.0, idle_timeout_s)
         server = sv.PolicyServer(b, engine, cfg, log=log)
-        bound = server.start()
-    log(
-        f"serving {bundle} (task {b.manifest['task']['name']}, {len(b.actions)} actions; onnxruntime "
-        f"re-check on {check['states']} states: max |ΔQ| {check['max_abs_q_diff']:.2g}) on "
-        f"{bound[0]}:{bound[1]}" + (" with a token" if token else "")
-    )
-    try:
-        server.wait()
-    except KeyboardInterrupt:
-        log("stopping")
-    finally:
-        server.stop()
+    # SIGTERM stops it as Ctrl-C does from before the port opens: a supervisor's stop right after
+    # the first connection is no kill (exit 0, the last lines logged)
+    with sv.sigterm_as_interrupt():
+        try:
+            with _deploy_errors():
+                bound = server.start()
+            log(
+                f"serving {bundle} (task {b.manifest['task']['name']}, {len(b.actions)} actions; "
+                f"onnxruntime re-check on {check['states']} states: max |ΔQ| "
+                f"{check['max_abs_q_diff']:.2g}) on {bound[0]}:{bound[1]}"
+                + (" with a token" if token else "")
+            )
+            server.wait()
+        except KeyboardInterrupt:
+            log("stopping")
+        finally:
+            server.stop()
 
 
 if __name__ == "__main__":  # pragma: no cover

@@ -12,12 +12,13 @@ log line per connection, when it ends.
 
 from __future__ import annotations
 
+import contextlib
 import hmac
 import ipaddress
 import socket
 import threading
 import time
-from collections.abc import Callable
+from collections.abc import Callable, Iterator
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -91,6 +92,27 @@ class _Closed(Exception):
     """End this connection; ``str()`` is the reason logged."""
 
 
+@contextlib.contextmanager
+def sigterm_as_interrupt() -> Iterator[None]:
+    """SIGTERM raises KeyboardInterrupt while in the block (the main thread only; elsewhere a
+    no-op), so a server told to stop by its supervisor stops as on Ctrl-C: its connections ended,
+    its last lines logged, exit 0. A server process enters it before it listens, so that a SIGTERM
+    right after the port opens is no kill."""
+    import signal
+
+    def on_term(signum: int, frame: object) -> None:
+        raise KeyboardInterrupt
+
+    previous = None
+    if threading.current_thread() is threading.main_thread():
+        previous = signal.signal(signal.SIGTERM, on_term)
+    try:
+        yield
+    finally:
+        if previous is not None:
+            signal.signal(signal.SIGTERM, previous)
+
+
 class PolicyServer:
     """Serve one bundle's policy.
 
@@ -159,21 +181,11 @@ class PolicyServer:
             self._sock.close()
 
     def wait(self) -> None:
-        """Block until :meth:`stop`, Ctrl-C or SIGTERM (then stop; in the main thread only)."""
-        import signal
-
-        def on_term(signum: int, frame: object) -> None:
-            raise KeyboardInterrupt
-
-        previous = None
-        if threading.current_thread() is threading.main_thread():
-            previous = signal.signal(signal.SIGTERM, on_term)
-        try:
+        """Block until :meth:`stop`, Ctrl-C or SIGTERM (KeyboardInterrupt; SIGTERM in the main
+        thread only, see :func:`sigterm_as_interrupt`)."""
+        with sigterm_as_interrupt():
             while not self._stop.wait(0.5):
                 pass
-        finally:
-            if previous is not None:
-                signal.signal(signal.SIGTERM, previous)
 
     @property
     def active_connections(self) -> int:

@@ -5,7 +5,8 @@ task can draw; uniform draws visit the square's edges and corners — where the 
 the default miss (docs/peg-evaluation.md) — as rarely as its middle. With ``dqn.focus`` a fraction
 of the training episodes draws its error from a cell of a ``bins`` × ``bins`` grid over the task's
 hole-error square, chosen in proportion to the cell's failure rate over its last ``window``
-training episodes, or to a power of it (prioritised level replay, Jiang et al. 2021, with the hole error as the level).
+training episodes, or to a power of it (prioritised level replay, Jiang et al. 2021, with the hole
+error as the level).
 
 Deterministic: episode ``i``'s draw depends on its own stream :func:`focus_rng` ``(seed, i)`` and
 on the outcomes of the episodes the learner has taken before its round was made (the run's log),

@@ -15,7 +15,7 @@ import pytest
 from stiffrl.deploy import protocol as proto
 from stiffrl.deploy.bundle import Bundle, OnnxPolicy
 from stiffrl.deploy.client import PolicyClient, ServerError
-from stiffrl.deploy.server import PolicyServer, ServeError, ServerConfig
+from stiffrl.deploy.server import PolicyServer, ServeError, ServerConfig, sigterm_as_interrupt
 
 
 def _raw(port: int, hello: bool = True) -> socket.socket:
@@ -249,3 +249,15 @@ def test_random_bytes_never_take_the_server_down(serve: Any) -> None:
     good.close()
     _still_serving(port)
     assert _logged(server, "requests")
+
+
+def test_sigterm_in_the_block_is_a_keyboard_interrupt_and_the_handler_is_put_back() -> None:
+    """What `stiffrl serve` enters before it listens: a SIGTERM then stops it as Ctrl-C does."""
+    import os
+    import signal
+
+    before = signal.getsignal(signal.SIGTERM)
+    with pytest.raises(KeyboardInterrupt), sigterm_as_interrupt():
+        os.kill(os.getpid(), signal.SIGTERM)
+        time.sleep(5)  # the handler raises at the next bytecode: never reached in full
+    assert signal.getsignal(signal.SIGTERM) is before
