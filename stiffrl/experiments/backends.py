@@ -451,6 +451,7 @@ class _PoolStream(Stream):
                     self._finish(*result)
                 self._collect({f for f in self._running if f.done()})
             else:
+                assert self._running, "a job to wait for is neither pending, running nor here"
                 finished, _ = wait(self._running, return_when=FIRST_COMPLETED)
                 self._collect(finished)
         self._dispatch()  # what was submitted meanwhile starts now, not at the next gather
