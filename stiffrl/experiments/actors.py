@@ -256,13 +256,13 @@ class _StreamCollector:
         self, jobs: Sequence[ActorJob], meanwhile: Iterator[Any] | None = None
     ) -> list[ActorEpisode]:
         stream = self._live()
-        return list(stream.gather(stream.submit(list(jobs)), meanwhile))
+        return stream.gather(stream.submit(list(jobs)), meanwhile)
 
     def submit(self, jobs: Sequence[ActorJob]) -> Any:
         return self._live().submit(list(jobs))
 
     def gather(self, ticket: Any, meanwhile: Iterator[Any] | None = None) -> list[ActorEpisode]:
-        return list(self._live().gather(ticket, meanwhile))
+        return self._live().gather(ticket, meanwhile)
 
 
 class RoundStream(Protocol):

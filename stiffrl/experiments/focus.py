@@ -75,7 +75,7 @@ def draw_focus(
     rng = focus_rng(seed, index)
     if rng.random() >= cfg.fraction:
         return None
-    weights = rates if cfg.power == 1.0 else rates**cfg.power
+    weights = rates**cfg.power  # x ** 1.0 is x exactly: power 1 draws as before
     k = int(rng.choice(rates.size, p=weights / weights.sum()))
     iy, ix = divmod(k, cfg.bins)
     xe, ye = _edges(dist, cfg.bins)
