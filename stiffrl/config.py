@@ -780,6 +780,21 @@ class FocusConfig(_Model):
     power: FiniteFloat = Field(1.0, gt=0, le=20)
 
 
+class PrioritizedConfig(_Model):
+    """``dqn.prioritized``: proportional prioritised replay (Schaul et al. 2016; not the paper's).
+
+    A transition is drawn with probability p_i^α / Σ p^α, p_i = |TD error| + ``epsilon`` from the
+    last time it was learnt (a new one: the largest priority so far), and its loss weighted by
+    (N P(i))^−β over the minibatch's largest such weight; β rises linearly from ``beta_start`` to
+    1 over ``beta_steps`` gradient steps.
+    """
+
+    alpha: FiniteFloat = Field(0.6, ge=0, le=1)
+    beta_start: FiniteFloat = Field(0.4, ge=0, le=1)
+    beta_steps: int = Field(100_000, ge=1)
+    epsilon: PositiveFloat = 1e-6
+
+
 class DQNConfig(_Model):
     """DQN hyperparameters (DESIGN §5)."""
 
@@ -794,6 +809,16 @@ class DQNConfig(_Model):
     epsilon_min: FiniteFloat = Field(0.02, ge=0, le=1)
     learning_starts: int = Field(500, ge=0)
     train_every_steps: int = Field(1, ge=1)
+    gradient_steps: int = Field(
+        1,
+        ge=1,
+        le=64,
+        description=(
+            "not the paper's: gradient steps taken each time one is due (every train_every_steps "
+            "env steps), each on its own minibatch — the replay ratio. target_sync_steps and "
+            "average_tau count gradient steps. 1: one step, the paper's DQN"
+        ),
+    )
     grad_clip: PositiveFloat | None = 10.0
     double: bool = Field(
         False,
@@ -809,6 +834,13 @@ class DQNConfig(_Model):
         description=(
             "n-step returns: a transition stores Σ_{k<n} γ^k r and bootstraps from the state n steps on "
             "(γ^n); 1 is plain DQN. Tails shorter than n at a terminal are stored with no bootstrap"
+        ),
+    )
+    prioritized: PrioritizedConfig | None = Field(
+        None,
+        description=(
+            "not the paper's: prioritised replay of transitions by their last TD error "
+            "(PrioritizedConfig); null: uniform replay, the paper's"
         ),
     )
     eval_every_episodes: int = Field(50, ge=1)

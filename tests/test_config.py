@@ -210,6 +210,9 @@ def test_minimal_task_validates(tmp_path: Path) -> None:
             "dqn.pipeline: Input should be a valid boolean",
         ),
         (MINIMAL + "spiral: {center: middle}\n", "spiral.center"),
+        (MINIMAL + "dqn: {gradient_steps: 0}\n", "dqn.gradient_steps: Input should be greater"),
+        (MINIMAL + "dqn: {prioritized: {alpha: 2}}\n", "dqn.prioritized.alpha: Input should be less"),
+        (MINIMAL + "dqn: {prioritized: {beta: 1}}\n", "dqn.prioritized.beta: unknown key"),
         (
             MINIMAL + "oracle: {roles: {both_off: K4, y_aligned: K4, x_aligned: K4, captured: hold}}\n",
             "oracle.roles.captured: no action named 'hold'",

@@ -5,13 +5,15 @@ Generic over any Gymnasium env with a ``Discrete`` action space and a flat ``Box
 The pieces, in the order a reader meets them in :func:`stiffrl.experiments.train.train`:
 
 * :class:`QNetwork` — obs_dim → hidden… → n_actions, ReLU (DESIGN §5: 8 → 64 → 64 → M).
-* :class:`ReplayBuffer` — preallocated numpy arrays; uniform sampling with replacement.
+* :class:`ReplayBuffer` — preallocated numpy arrays; uniform sampling with replacement;
+  :class:`PrioritizedReplayBuffer` (``dqn.prioritized``, not the paper's) draws by TD error.
 * :class:`DQNAgent` — online + target networks, Adam, Huber loss, gradient-norm clipping, target
   sync every ``target_sync_steps`` gradient steps, ε ← β·ε per *episode* (the paper's rule, floored
-  at ``epsilon_min``), one gradient step every ``train_every_steps`` env steps once more than
-  ``learning_starts`` env steps were taken; ``double`` (Double DQN, van Hasselt et al. 2016) and
-  ``n_step`` returns from the task's ``dqn`` section (``tasks/peg.yaml`` runs Double DQN with 5-step
-  returns; the defaults, ``double: false`` and ``n_step: 1``, are the paper's plain DQN).
+  at ``epsilon_min``), ``gradient_steps`` gradient steps (1) every ``train_every_steps`` env steps
+  once more than ``learning_starts`` env steps were taken; ``double`` (Double DQN, van Hasselt et
+  al. 2016) and ``n_step`` returns from the task's ``dqn`` section (``tasks/peg.yaml`` runs Double
+  DQN with 5-step returns; the defaults, ``double: false`` and ``n_step: 1``, are the paper's plain
+  DQN).
 * The *policy file* (:func:`save_policy`, :func:`load_policy`; :func:`save_ensemble` for several
   networks acting on their mean Q, :class:`QEnsemble`): the greedy network's tensors plus
   plain metadata, read with ``torch.load(weights_only=True)`` because a policy file is untrusted
@@ -43,7 +45,7 @@ from torch import nn
 
 from stiffrl import __version__
 from stiffrl.atomic import atomic_target
-from stiffrl.config import DQNConfig
+from stiffrl.config import DQNConfig, PrioritizedConfig
 
 POLICY_FORMAT = "stiffrl-policy"
 POLICY_VERSION = 1
@@ -144,13 +146,19 @@ class QEnsemble(nn.Module):
 # --------------------------------------------------------------------------------------------------
 @dataclass(frozen=True)
 class Batch:
-    """A sampled minibatch (numpy arrays, first axis = batch)."""
+    """A sampled minibatch (numpy arrays, first axis = batch).
+
+    ``indices`` and ``weights`` (the rows drawn and their importance-sampling weights) are set by a
+    :class:`PrioritizedReplayBuffer` only.
+    """
 
     obs: np.ndarray
     actions: np.ndarray
     rewards: np.ndarray
     next_obs: np.ndarray
     terminated: np.ndarray
+    indices: np.ndarray | None = None
+    weights: np.ndarray | None = None
 
 
 class ReplayBuffer:
@@ -285,6 +293,154 @@ class ReplayBuffer:
         self._journal = []
 
 
+class PrioritizedReplayBuffer(ReplayBuffer):
+    """A :class:`ReplayBuffer` drawn in proportion to priorities (Schaul et al. 2016, proportional).
+
+    A sum tree over the rows (float64, every node the sum of its two children, recomputed along
+    the path at each change, so a tree rebuilt from its leaves is the same bit for bit) gives
+    stratified draws in O(log N): the minibatch's k-th row is drawn uniformly within the k-th of
+    ``batch_size`` equal slices of the total priority. A new row gets the largest priority given so
+    far (1 at first), so it is drawn at least once soon. Priorities are the α-th power of
+    |TD error| + ε (:meth:`update_priorities`).
+
+    :meth:`mark` also keeps a copy of the priorities, so :meth:`rollback` undoes their updates too.
+
+    :param capacity: number of transitions kept.
+    :param obs_dim: length of the observation.
+    :param cfg: α, β's schedule and ε.
+    """
+
+    def __init__(self, capacity: int, obs_dim: int, cfg: PrioritizedConfig) -> None:
+        super().__init__(capacity, obs_dim)
+        self.cfg = cfg
+        self._leaf0 = 1 << max(0, (self.capacity - 1).bit_length())  # leaves at [leaf0, leaf0 + capacity)
+        self.tree = np.zeros(2 * self._leaf0, dtype=np.float64)
+        self.max_priority = 1.0
+        self._prio_mark: tuple[np.ndarray, float] | None = None
+
+    # ------------------------------------------------------------------------------ tree
+    def _set(self, idx: np.ndarray, values: np.ndarray) -> None:
+        """Set leaves ``idx`` (row numbers) to ``values`` and recompute their ancestors.
+
+        A row given twice takes its last value (numpy leaves repeated fancy assignment unordered).
+        """
+        idx = np.asarray(idx, dtype=np.int64)
+        values = np.asarray(values, dtype=np.float64)
+        if idx.size > 1:
+            _, last = np.unique(idx[::-1], return_index=True)
+            keep = idx.size - 1 - last
+            idx, values = idx[keep], values[keep]
+        nodes = idx + self._leaf0
+        self.tree[nodes] = values
+        nodes = np.unique(nodes >> 1)
+        while nodes[0] >= 1:
+            self.tree[nodes] = self.tree[2 * nodes] + self.tree[2 * nodes + 1]
+            if nodes[0] == 1:
+                break
+            nodes = np.unique(nodes >> 1)
+
+    def _rebuild(self) -> None:
+        """Every inner node from the leaves (after a rollback or a load)."""
+        width = self._leaf0
+        while width > 1:
+            width >>= 1
+            nodes = np.arange(width, 2 * width)
+            self.tree[nodes] = self.tree[2 * nodes] + self.tree[2 * nodes + 1]
+
+    @property
+    def priorities(self) -> np.ndarray:
+        """The rows' priorities p^α (a view of the tree's leaves)."""
+        return self.tree[self._leaf0 : self._leaf0 + self.capacity]
+
+    def add(
+        self, obs: np.ndarray, action: int, reward: float, next_obs: np.ndarray, terminated: bool
+    ) -> None:
+        """Store one transition at the largest priority so far."""
+        i = self.ptr
+        super().add(obs, action, reward, next_obs, terminated)
+        self._set(np.array([i]), np.array([self.max_priority]))
+
+    def beta(self, grad_steps: int) -> float:
+        """β after ``grad_steps`` gradient steps: ``beta_start`` rising linearly to 1."""
+        frac = min(1.0, grad_steps / self.cfg.beta_steps)
+        return self.cfg.beta_start + (1.0 - self.cfg.beta_start) * frac
+
+    def sample(self, batch_size: int, rng: np.random.Generator, beta: float = 1.0) -> Batch:  # type: ignore[override]
+        """``batch_size`` rows drawn in proportion to priority, with weights (N P(i))^−β / max.
+
+        Raises:
+            ValueError: the buffer is empty.
+        """
+        if self.size == 0:
+            raise ValueError("cannot sample from an empty replay buffer")
+        total = self.tree[1]
+        u = (np.arange(batch_size) + rng.random(batch_size)) * (total / batch_size)
+        nodes = np.ones(batch_size, dtype=np.int64)
+        while nodes[0] < self._leaf0:  # every path has the same length
+            left = 2 * nodes
+            go_right = u >= self.tree[left]
+            u = np.where(go_right, u - self.tree[left], u)
+            nodes = left + go_right
+        idx = np.minimum(nodes - self._leaf0, self.size - 1)  # rounding at the very end of the sum
+        p = self.tree[idx + self._leaf0] / total
+        w = (self.size * p) ** (-beta)
+        w = (w / w.max()).astype(np.float32)
+        return Batch(
+            self.obs[idx],
+            self.actions[idx],
+            self.rewards[idx],
+            self.next_obs[idx],
+            self.terminated[idx],
+            indices=idx,
+            weights=w,
+        )
+
+    def update_priorities(self, idx: np.ndarray, td_errors: np.ndarray) -> None:
+        """Priorities of rows ``idx`` ← (|TD error| + ε)^α (a row drawn twice keeps its last)."""
+        p = (np.abs(np.asarray(td_errors, dtype=np.float64)) + self.cfg.epsilon) ** self.cfg.alpha
+        self.max_priority = max(self.max_priority, float(p.max()))
+        self._set(idx, p)
+
+    # -------------------------------------------------------------------------------- undo
+    def mark(self) -> None:
+        """Start a new undo point, priorities included."""
+        super().mark()
+        self._prio_mark = (self.priorities.copy(), self.max_priority)
+
+    def rollback(self) -> None:
+        """Undo every :meth:`add` and priority update since the last :meth:`mark`."""
+        if self._mark is None:
+            return
+        super().rollback()
+        if self._prio_mark is not None:
+            self.priorities[:] = self._prio_mark[0]
+            self.max_priority = self._prio_mark[1]
+            self._rebuild()
+
+    # ---------------------------------------------------------------------------- persistence
+    def state_dict(self) -> dict[str, Any]:
+        """:meth:`ReplayBuffer.state_dict` plus the rows' priorities and the largest so far."""
+        state = super().state_dict()
+        state["priorities"] = torch.from_numpy(self.priorities[: self.size].copy())
+        state["max_priority"] = self.max_priority
+        return state
+
+    def load_state_dict(self, state: Mapping[str, Any]) -> None:
+        """Restore :meth:`state_dict` output, priorities included.
+
+        Raises:
+            ValueError: the capacity or observation size differs, or the state has no priorities.
+        """
+        if "priorities" not in state:
+            raise ValueError("replay buffer state has no priorities (saved without dqn.prioritized)")
+        super().load_state_dict(state)
+        self.tree[:] = 0.0
+        self.priorities[: self.size] = state["priorities"].numpy()
+        self.max_priority = float(state["max_priority"])
+        self._rebuild()
+        self._prio_mark = None
+
+
 # --------------------------------------------------------------------------------------------------
 # agent
 # --------------------------------------------------------------------------------------------------
@@ -334,7 +490,11 @@ class DQNAgent:
         )
         # foreach: one fused kernel per op over all parameters (≈10 % faster per step on the CPU here).
         self.optimizer = torch.optim.Adam(self.q.parameters(), lr=cfg.learning_rate, foreach=True)
-        self.buffer = ReplayBuffer(cfg.buffer_size, self.obs_dim)
+        self.buffer: ReplayBuffer = (
+            PrioritizedReplayBuffer(cfg.buffer_size, self.obs_dim, cfg.prioritized)
+            if cfg.prioritized is not None
+            else ReplayBuffer(cfg.buffer_size, self.obs_dim)
+        )
         self.epsilon = float(cfg.epsilon_start)
         self.env_steps = 0
         self.grad_steps = 0
@@ -375,7 +535,7 @@ class DQNAgent:
     def observe(
         self, obs: np.ndarray, action: int, reward: float, next_obs: np.ndarray, terminated: bool
     ) -> float | None:
-        """Store a transition and, when due, take one gradient step.
+        """Store a transition and, when due, take ``cfg.gradient_steps`` gradient steps (1 by default).
 
         Args:
             obs: observation the action was chosen on.
@@ -385,7 +545,8 @@ class DQNAgent:
             terminated: the MDP ended (no bootstrapping); pass False on a time-limit truncation.
 
         Returns:
-            The Huber loss of the gradient step, or None when no step was taken.
+            The Huber loss of the gradient step (the mean over ``cfg.gradient_steps`` steps), or
+            None when no step was taken.
         """
         cfg = self.cfg
         if cfg.n_step == 1:
@@ -403,7 +564,9 @@ class DQNAgent:
             and self.env_steps % cfg.train_every_steps == 0
             and self.buffer.size >= min(cfg.batch_size, self.buffer.capacity)
         ):
-            return self.learn()
+            if cfg.gradient_steps == 1:
+                return self.learn()
+            return sum(self.learn() for _ in range(cfg.gradient_steps)) / cfg.gradient_steps
         return None
 
     def _push_n_step(self, next_obs: np.ndarray, terminated: bool) -> None:
@@ -418,7 +581,11 @@ class DQNAgent:
     def learn(self) -> float:
         """One gradient step on a replay minibatch; syncs the target every ``target_sync_steps``."""
         cfg = self.cfg
-        b = self.buffer.sample(cfg.batch_size, self.rng)
+        buf = self.buffer
+        if isinstance(buf, PrioritizedReplayBuffer):
+            b = buf.sample(cfg.batch_size, self.rng, beta=buf.beta(self.grad_steps))
+        else:
+            b = buf.sample(cfg.batch_size, self.rng)
         dev = self.device
         obs = torch.from_numpy(b.obs).to(dev)
         next_obs = torch.from_numpy(b.next_obs).to(dev)
@@ -433,7 +600,13 @@ class DQNAgent:
                 next_value = self.q_target(next_obs).max(dim=1).values
             target = rewards + self._gamma_n * (1.0 - term) * next_value
         q = self.q(obs).gather(1, actions.unsqueeze(1)).squeeze(1)
-        loss = F.smooth_l1_loss(q, target)
+        if b.weights is None:
+            loss = F.smooth_l1_loss(q, target)
+        else:
+            weights = torch.from_numpy(b.weights).to(dev)
+            loss = (weights * F.smooth_l1_loss(q, target, reduction="none")).mean()
+            assert isinstance(buf, PrioritizedReplayBuffer) and b.indices is not None
+            buf.update_priorities(b.indices, (target - q).detach().cpu().numpy())
         self.optimizer.zero_grad(set_to_none=True)
         loss.backward()
         if cfg.grad_clip is not None:

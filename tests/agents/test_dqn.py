@@ -15,12 +15,13 @@ from stiffrl.agents.dqn import (
     DQNAgent,
     GreedyPolicy,
     PolicyFileError,
+    PrioritizedReplayBuffer,
     QNetwork,
     ReplayBuffer,
     load_policy,
     save_policy,
 )
-from stiffrl.config import DQNConfig
+from stiffrl.config import DQNConfig, PrioritizedConfig
 
 torch.set_num_threads(1)
 
@@ -259,7 +260,10 @@ def test_gradient_norm_is_clipped() -> None:
     assert grad_norm(0.1) == pytest.approx(0.1, rel=1e-4)
 
 
-def test_learns_a_contextual_bandit() -> None:
+@pytest.mark.parametrize(
+    "prioritized", [None, PrioritizedConfig(beta_steps=500)], ids=["uniform", "prioritized"]
+)
+def test_learns_a_contextual_bandit(prioritized: PrioritizedConfig | None) -> None:
     """One-step episodes: reward 1 for the action matching the sign of obs[0], else 0 → Q → (0, 1)."""
     cfg = DQNConfig(
         hidden=[16],
@@ -268,6 +272,7 @@ def test_learns_a_contextual_bandit() -> None:
         buffer_size=500,
         learning_starts=32,
         target_sync_steps=20,
+        prioritized=prioritized,
     )
     agent = DQNAgent(1, 2, cfg, 0)
     rng = np.random.default_rng(0)
@@ -483,3 +488,153 @@ def test_the_averaged_network_survives_a_state_round_trip(tmp_path: Path) -> Non
     state["q_avg"] = None  # a state written without the average cannot resume a run that averages
     with pytest.raises(ValueError, match="averaged network"):
         DQNAgent(4, 3, AVG, 0).load_state_dict(state)
+
+
+# ------------------------------------------------------------------------------ prioritised replay
+PER = SMALL.model_copy(update={"prioritized": PrioritizedConfig(alpha=0.6, beta_start=0.4, beta_steps=20)})
+
+
+def _buffer(priorities: list[float], capacity: int | None = None) -> PrioritizedReplayBuffer:
+    """A buffer of len(priorities) rows (obs = row number) with those priorities (α = 1)."""
+    buf = PrioritizedReplayBuffer(capacity or len(priorities), 1, PrioritizedConfig(alpha=1.0, epsilon=1e-9))
+    for i in range(len(priorities)):
+        buf.add(np.array([i]), 0, 0.0, np.array([i]), False)
+    buf.update_priorities(np.arange(len(priorities)), np.array(priorities) - 1e-9)
+    return buf
+
+
+def _tree_is_consistent(buf: PrioritizedReplayBuffer) -> bool:
+    t = buf.tree
+    inner = np.arange(1, buf._leaf0)
+    return bool(np.array_equal(t[inner], t[2 * inner] + t[2 * inner + 1]))
+
+
+# ------------------------------------------------------------------------------ replay ratio
+def test_gradient_steps_take_that_many_steps_each_on_its_own_minibatch() -> None:
+    many = DQNAgent(3, 2, SMALL.model_copy(update={"gradient_steps": 3}), 4)
+    one = DQNAgent(3, 2, SMALL, 4)
+    rng = np.random.default_rng(0)
+    for _ in range(30):
+        o = rng.normal(size=3).astype(np.float32)
+        a, r, o2, term = many.act(o), float(rng.normal()), rng.normal(size=3), bool(rng.random() < 0.2)
+        assert one.act(o) == a
+        got = many.observe(o, a, r, o2, term)
+        first = one.observe(o, a, r, o2, term)
+        if first is None:
+            assert got is None
+            continue
+        losses = [first, one.learn(), one.learn()]  # three minibatches, drawn one after another
+        assert got == pytest.approx(sum(losses) / 3, rel=1e-12)
+    assert many.grad_steps == one.grad_steps == 30  # 10 occasions × 3
+    for key in ("q", "q_target", "optimizer", "np_rng"):
+        assert _states_equal(many.state_dict()[key], one.state_dict()[key]), key
+
+
+# ------------------------------------------------------------------------------ the sum tree
+def test_the_sum_tree_holds_every_nodes_childrens_sum_through_updates_and_repeats() -> None:
+    buf = PrioritizedReplayBuffer(37, 2, PrioritizedConfig(alpha=0.5))
+    rng = np.random.default_rng(3)
+    for i in range(50):  # wraps the ring
+        buf.add(rng.normal(size=2), 0, 0.0, rng.normal(size=2), False)
+        if i % 7 == 6:
+            idx = rng.integers(0, buf.size, size=9)  # repeats among them
+            buf.update_priorities(idx, rng.normal(size=9))
+            assert _tree_is_consistent(buf)
+    assert buf.tree[1] == pytest.approx(buf.priorities.sum(), rel=1e-12)
+    before = buf.tree.copy()
+    buf._rebuild()
+    assert np.array_equal(buf.tree, before)  # incremental = rebuilt, bit for bit
+
+
+def test_a_repeated_row_keeps_its_last_priority() -> None:
+    buf = _buffer([1.0, 1.0, 1.0])
+    buf.update_priorities(np.array([2, 0, 2, 2]), np.array([5.0, 3.0, 7.0, 9.0]) - 1e-9)
+    np.testing.assert_allclose(buf.priorities, [3.0, 1.0, 9.0])
+
+
+def test_new_rows_get_the_largest_priority_so_far() -> None:
+    buf = _buffer([1.0, 4.0, 2.0], capacity=5)
+    assert buf.max_priority == pytest.approx(4.0)
+    buf.add(np.array([9]), 0, 0.0, np.array([9]), False)
+    assert buf.priorities[3] == pytest.approx(4.0)
+    assert buf.priorities[4] == 0.0  # not yet stored: never drawn
+
+
+def test_rows_are_drawn_in_proportion_to_priority_with_their_weights() -> None:
+    prio = [1.0, 2.0, 3.0, 6.0, 0.5]
+    buf = _buffer(prio, capacity=8)  # three empty leaves past the rows
+    rng = np.random.default_rng(0)
+    counts = np.zeros(len(prio))
+    for _ in range(4000):
+        b = buf.sample(10, rng, beta=0.5)
+        assert b.indices is not None and b.weights is not None
+        assert np.array_equal(b.obs[:, 0], b.indices)  # the rows drawn are the rows returned
+        p = np.array(prio)[b.indices] / sum(prio)
+        w = (len(prio) * p) ** -0.5
+        np.testing.assert_allclose(b.weights, w / w.max(), rtol=1e-6)
+        counts += np.bincount(b.indices, minlength=len(prio))
+    freq = counts / counts.sum()
+    np.testing.assert_allclose(freq, np.array(prio) / sum(prio), atol=0.005)
+
+
+def test_beta_rises_linearly_to_one() -> None:
+    buf = PrioritizedReplayBuffer(4, 1, PrioritizedConfig(beta_start=0.4, beta_steps=100))
+    assert [buf.beta(s) for s in (0, 50, 100, 500)] == pytest.approx([0.4, 0.7, 1.0, 1.0])
+
+
+# ------------------------------------------------------------------------------ the agent
+def test_learning_sets_the_drawn_rows_priorities_to_their_td_errors() -> None:
+    cfg = PER.model_copy(update={"learning_starts": 0, "batch_size": 4, "buffer_size": 4, "gamma": 0.9})
+    agent = DQNAgent(2, 3, cfg, 3)
+    s, s2 = np.array([0.3, -0.2], np.float32), np.array([1.0, 0.5], np.float32)
+    for r in (0.0, 1.0, 2.0, 3.0):
+        agent.buffer.add(s, 1, r, s2, True)  # terminal: the TD error is r − Q(s, 1)
+    assert isinstance(agent.buffer, PrioritizedReplayBuffer)
+    with torch.no_grad():
+        q_sa = float(agent.q(torch.from_numpy(s))[1])
+    agent.learn()
+    drawn = np.unique(agent.buffer.sample(64, np.random.default_rng(0)).indices)
+    assert drawn.size >= 2
+    expected = (np.abs(np.array([0.0, 1.0, 2.0, 3.0]) - q_sa) + cfg.prioritized.epsilon) ** 0.6
+    # every row was either drawn (its TD error) or kept its first priority (1)
+    got = agent.buffer.priorities
+    assert all(np.isclose(got[i], expected[i], rtol=1e-5) or got[i] == 1.0 for i in range(4))
+    assert any(np.isclose(got[i], expected[i], rtol=1e-5) for i in range(4))
+    assert _tree_is_consistent(agent.buffer)
+
+
+def test_uniform_replay_is_unchanged_without_prioritized() -> None:
+    assert type(DQNAgent(3, 2, SMALL, 0).buffer) is ReplayBuffer
+    assert type(DQNAgent(3, 2, PER, 0).buffer) is PrioritizedReplayBuffer
+
+
+def test_a_prioritized_agent_resumes_bit_identically_from_a_file(tmp_path: Path) -> None:
+    a = DQNAgent(4, 3, PER, 11)
+    _fill(a, 150)  # wraps the 100-row buffer
+    a.end_episode()
+    torch.save(a.state_dict(), tmp_path / "agent.pt")
+    b = DQNAgent(4, 3, PER, 999)
+    b.load_state_dict(torch.load(tmp_path / "agent.pt", weights_only=True))
+    assert _states_equal(a.state_dict(), b.state_dict())
+    assert np.array_equal(a.buffer.tree, b.buffer.tree)
+    assert _fill(a, 40, seed=4) == _fill(b, 40, seed=4)
+    assert _states_equal(a.state_dict(), b.state_dict())
+    with pytest.raises(ValueError, match="configuration"):
+        DQNAgent(4, 3, SMALL, 0).load_state_dict(a.state_dict())
+    state = a.state_dict()
+    del state["buffer"]["priorities"]
+    with pytest.raises(ValueError, match="no priorities"):
+        DQNAgent(4, 3, PER, 0).load_state_dict(state)
+
+
+def test_a_snapshot_restores_the_priorities_too() -> None:
+    agent = DQNAgent(3, 2, PER, 2)
+    _fill(agent, 80)
+    before, tree = agent.state_dict(), agent.buffer.tree.copy()
+    agent.snapshot()
+    _fill(agent, 70, seed=1)  # wraps, learns (priorities change), syncs
+    agent.end_episode()
+    assert not np.array_equal(agent.buffer.tree, tree)
+    agent.restore_snapshot()
+    assert _states_equal(agent.state_dict(), before)
+    assert np.array_equal(agent.buffer.tree, tree)

@@ -15,7 +15,7 @@ from gymnasium import spaces
 
 from stiffrl.agents.dqn import load_policy
 from stiffrl.analysis import learning_curve, t_quantile
-from stiffrl.config import DQNConfig
+from stiffrl.config import DQNConfig, PrioritizedConfig
 from stiffrl.experiments.train import (
     TrainError,
     eval_episode_seed,
@@ -234,6 +234,30 @@ def test_interrupted_run_resumes_exactly(tmp_path: Path) -> None:
     assert ck["agent"]["env_steps"] == log.episodes()["env_steps"][-1] == ep["env_steps"][k - 1] < at - 1
     assert ck["agent"]["buffer"]["size"] == TINY.buffer_size
     _run(tmp_path / "cut", 6, resume=True, eval_env_factory=Corridor)
+    _assert_same_run(tmp_path / "straight", tmp_path / "cut")
+
+
+def test_a_prioritized_run_with_two_gradient_steps_resumes_exactly(tmp_path: Path) -> None:
+    """dqn.prioritized and dqn.gradient_steps through a cut and a resume: the same run."""
+    cfg = TINY.model_copy(update={"gradient_steps": 2, "prioritized": PrioritizedConfig(beta_steps=40)})
+
+    def run(d: Path, **kw: Any) -> Any:
+        kw.setdefault("eval_env_factory", Corridor)
+        return train(kw.pop("factory", Corridor), "corridor", cfg, 6, 0, d, record_steps=True, **kw)
+
+    run(tmp_path / "straight")
+    _run(tmp_path / "uniform", 6, eval_env_factory=Corridor)
+    ep = read_trainlog(tmp_path / "straight" / "train.h5").episodes()
+    assert (
+        ep["mean_loss"].tolist()
+        != read_trainlog(tmp_path / "uniform" / "train.h5").episodes()["mean_loss"].tolist()
+    )
+    k = next(i for i in range(1, 6) if ep["env_steps"][i - 1] >= TINY.buffer_size and ep["steps"][i] >= 2)
+    at = int(ep["env_steps"][k - 1] + ep["steps"][k] // 2 + 1)  # inside an episode, the buffer full
+    with pytest.raises(KeyboardInterrupt):
+        run(tmp_path / "cut", factory=lambda: Interrupting(at_step=at))
+    assert "priorities" in load_checkpoint(tmp_path / "cut" / "latest.pt")["agent"]["buffer"]
+    run(tmp_path / "cut", resume=True)
     _assert_same_run(tmp_path / "straight", tmp_path / "cut")
 
 
