@@ -332,12 +332,14 @@ class PrioritizedReplayBuffer(ReplayBuffer):
             idx, values = idx[keep], values[keep]
         nodes = idx + self._leaf0
         self.tree[nodes] = values
-        nodes = np.unique(nodes >> 1)
+        nodes = np.unique(nodes >> 1)  # sorted, so each level's parents are deduplicated in place
         while nodes[0] >= 1:
             self.tree[nodes] = self.tree[2 * nodes] + self.tree[2 * nodes + 1]
             if nodes[0] == 1:
                 break
-            nodes = np.unique(nodes >> 1)
+            nodes >>= 1
+            if nodes.size > 1:
+                nodes = nodes[np.concatenate(([True], nodes[1:] != nodes[:-1]))]
 
     def _rebuild(self) -> None:
         """Every inner node from the leaves (after a rollback or a load)."""
@@ -358,7 +360,12 @@ class PrioritizedReplayBuffer(ReplayBuffer):
         """Store one transition at the largest priority so far."""
         i = self.ptr
         super().add(obs, action, reward, next_obs, terminated)
-        self._set(np.array([i]), np.array([self.max_priority]))
+        tree, node = self.tree, i + self._leaf0  # one leaf: a scalar walk up is ≈ 10× the array one
+        tree[node] = self.max_priority
+        node >>= 1
+        while node >= 1:
+            tree[node] = tree[2 * node] + tree[2 * node + 1]
+            node >>= 1
 
     def beta(self, grad_steps: int) -> float:
         """β after ``grad_steps`` gradient steps: ``beta_start`` rising linearly to 1."""
