@@ -20,7 +20,8 @@ like any other. Episodes draw from the task's training distribution with trainin
 
 Prints, per iteration, the fraction of the collected episodes that succeeded, how often the
 executed action was the student's, and how many of the student's choices matched the oracle's
-label (on-policy agreement); writes ``dagger.json`` with the same. Deterministic for a seed, for
+label (on-policy agreement); writes ``dagger.json`` with the same and ``labels.npz`` (every
+labelled observation, ``obs`` and ``labels``). Deterministic for a seed, for
 any ``--workers``.
 """
 
@@ -114,6 +115,9 @@ def main() -> int:
     ap.add_argument("--episodes", type=int, default=48, help="episodes collected per iteration")
     ap.add_argument("--mix", type=float, default=0.5, help="the oracle acts with probability mix**i")
     ap.add_argument("--epochs", type=int, default=30, help="passes over the labels per iteration")
+    ap.add_argument(
+        "--hidden", type=int, nargs="+", default=None, help="the student's layers (the task's dqn.hidden)"
+    )
     ap.add_argument("--seed", type=int, default=1)
     ap.add_argument("--workers", type=int, default=1)
     ap.add_argument("--out", type=Path, required=True)
@@ -122,7 +126,8 @@ def main() -> int:
     args.out.mkdir(parents=True, exist_ok=True)
     torch.set_num_threads(1)
     n_actions = task.n_actions
-    agent = DQNAgent(8, n_actions, DQNConfig(hidden=list(task.dqn.hidden)), args.seed)
+    hidden = list(args.hidden or task.dqn.hidden)
+    agent = DQNAgent(8, n_actions, DQNConfig(hidden=hidden), args.seed)
     gen = torch.Generator().manual_seed(args.seed)
     xs: list[np.ndarray] = []
     ys: list[np.ndarray] = []
@@ -169,6 +174,8 @@ def main() -> int:
                 f"{agreement}; {row['labels']} labels, train accuracy {row['train_accuracy']:.3f}",
                 flush=True,
             )
+    with atomic_target(args.out / "labels.npz", suffix=".npz") as tmp:
+        np.savez_compressed(tmp, obs=np.concatenate(xs), labels=np.concatenate(ys))
     summary = {"task": task.name, "args": vars(args) | {"out": str(args.out)}, "iterations": rows}
     atomic_write_text(args.out / "dagger.json", json.dumps(summary, indent=1))
     return 0

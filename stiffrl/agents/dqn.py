@@ -332,14 +332,10 @@ class PrioritizedReplayBuffer(ReplayBuffer):
             idx, values = idx[keep], values[keep]
         nodes = idx + self._leaf0
         self.tree[nodes] = values
-        nodes = np.unique(nodes >> 1)  # sorted, so each level's parents are deduplicated in place
-        while nodes[0] >= 1:
-            self.tree[nodes] = self.tree[2 * nodes] + self.tree[2 * nodes + 1]
-            if nodes[0] == 1:
-                break
+        # a parent listed twice gets the same sum twice, so the levels above need no deduplication
+        for _ in range(self._leaf0.bit_length() - 1):
             nodes >>= 1
-            if nodes.size > 1:
-                nodes = nodes[np.concatenate(([True], nodes[1:] != nodes[:-1]))]
+            self.tree[nodes] = self.tree[2 * nodes] + self.tree[2 * nodes + 1]
 
     def _rebuild(self) -> None:
         """Every inner node from the leaves (after a rollback or a load)."""
