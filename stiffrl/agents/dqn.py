@@ -368,7 +368,7 @@ class PrioritizedReplayBuffer(ReplayBuffer):
         frac = min(1.0, grad_steps / self.cfg.beta_steps)
         return self.cfg.beta_start + (1.0 - self.cfg.beta_start) * frac
 
-    def sample(self, batch_size: int, rng: np.random.Generator, beta: float = 1.0) -> Batch:  # type: ignore[override]
+    def sample(self, batch_size: int, rng: np.random.Generator, beta: float = 1.0) -> Batch:
         """``batch_size`` rows drawn in proportion to priority, with weights (N P(i))^−β / max.
 
         Raises:
