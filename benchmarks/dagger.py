@@ -44,6 +44,7 @@ from stiffrl.agents.dqn import DQNAgent, load_policy, policy_bytes
 from stiffrl.atomic import atomic_target, atomic_write_text
 from stiffrl.config import DQNConfig, load_task, task_from_yaml_text
 from stiffrl.experiments.backends import Work, as_backend
+from stiffrl.experiments.rollout import EpisodeJob, run_episode
 from stiffrl.experiments.train import train_episode_seed
 
 
@@ -59,32 +60,45 @@ class _Worker:
         self.env.close()
 
 
+class _Labelled:
+    """The Policy that acts in a DAgger episode: the student (the oracle with probability ``mix``),
+    every state labelled with the oracle's action."""
+
+    def __init__(self, oracle: OraclePolicy, student: Any, mix: float, mix_seed: int) -> None:
+        self.oracle, self.student, self.mix = oracle, student, mix
+        self.rng = np.random.default_rng(mix_seed)  # its own stream, not run_episode's reset rng
+        self.xs: list[np.ndarray] = []
+        self.labels: list[int] = []
+        self.own = self.agree = 0
+
+    def reset(self, rng: np.random.Generator) -> None:
+        del rng
+
+    def act(self, obs: np.ndarray, info: dict[str, Any]) -> int:
+        label = self.oracle.act(obs, info)
+        a = label
+        if self.student is not None:
+            choice = self.student.act(obs, info)
+            self.agree += int(choice == label)
+            if self.rng.random() >= self.mix:
+                a, self.own = choice, self.own + 1
+        self.xs.append(np.asarray(obs, dtype=np.float32))
+        self.labels.append(label)
+        return a
+
+
 def _episode(w: _Worker, job: tuple[int, bytes | None, float, int]) -> dict[str, Any]:
     """One episode: the student acts (the oracle with probability ``mix``), the oracle labels."""
     seed, student_bytes, mix, mix_seed = job
     student = load_policy("student.pt", content=student_bytes) if student_bytes is not None else None
-    rng = np.random.default_rng(mix_seed)
-    obs, info = w.env.reset(seed=seed)
-    xs, labels, own, agree = [], [], 0, 0
-    done = w.env.episode.done
-    while not done:
-        label = w.oracle.act(obs, info)
-        a = label
-        if student is not None:
-            choice = student.act(obs, info)
-            agree += int(choice == label)
-            if rng.random() >= mix:
-                a, own = choice, own + 1
-        xs.append(np.asarray(obs, dtype=np.float32))
-        labels.append(label)
-        obs, _, term, trunc, info = w.env.step(a)
-        done = term or trunc
+    policy = _Labelled(w.oracle, student, mix, mix_seed)
+    rec = run_episode(w.env, policy, EpisodeJob(0, seed), record=False)
     return {
-        "obs": np.array(xs, dtype=np.float32).reshape(-1, w.env.observation_space.shape[0]),
-        "labels": np.array(labels, dtype=np.int64),
-        "success": bool(w.env.episode.summary.as_dict()["success"]),
-        "own": own,
-        "agree": agree,
+        "obs": np.array(policy.xs, dtype=np.float32).reshape(-1, w.env.observation_space.shape[0]),
+        "labels": np.array(policy.labels, dtype=np.int64),
+        "success": bool(rec.summary["success"]),
+        "own": policy.own,
+        "agree": policy.agree,
     }
 
 

@@ -567,8 +567,7 @@ class DQNAgent:
             and self.env_steps % cfg.train_every_steps == 0
             and self.buffer.size >= min(cfg.batch_size, self.buffer.capacity)
         ):
-            if cfg.gradient_steps == 1:
-                return self.learn()
+            # one step: 0 + x and x / 1 are x exactly, so the paper's DQN returns its loss unchanged
             return sum(self.learn() for _ in range(cfg.gradient_steps)) / cfg.gradient_steps
         return None
 
@@ -584,11 +583,11 @@ class DQNAgent:
     def learn(self) -> float:
         """One gradient step on a replay minibatch; syncs the target every ``target_sync_steps``."""
         cfg = self.cfg
-        buf = self.buffer
-        if isinstance(buf, PrioritizedReplayBuffer):
-            b = buf.sample(cfg.batch_size, self.rng, beta=buf.beta(self.grad_steps))
+        per = self.buffer if isinstance(self.buffer, PrioritizedReplayBuffer) else None
+        if per is not None:
+            b = per.sample(cfg.batch_size, self.rng, beta=per.beta(self.grad_steps))
         else:
-            b = buf.sample(cfg.batch_size, self.rng)
+            b = self.buffer.sample(cfg.batch_size, self.rng)
         dev = self.device
         obs = torch.from_numpy(b.obs).to(dev)
         next_obs = torch.from_numpy(b.next_obs).to(dev)
@@ -603,13 +602,13 @@ class DQNAgent:
                 next_value = self.q_target(next_obs).max(dim=1).values
             target = rewards + self._gamma_n * (1.0 - term) * next_value
         q = self.q(obs).gather(1, actions.unsqueeze(1)).squeeze(1)
-        if b.weights is None:
+        if per is None:
             loss = F.smooth_l1_loss(q, target)
         else:
+            assert b.weights is not None and b.indices is not None  # a prioritised draw has both
             weights = torch.from_numpy(b.weights).to(dev)
             loss = (weights * F.smooth_l1_loss(q, target, reduction="none")).mean()
-            assert isinstance(buf, PrioritizedReplayBuffer) and b.indices is not None
-            buf.update_priorities(b.indices, (target - q).detach().cpu().numpy())
+            per.update_priorities(b.indices, (target - q).detach().cpu().numpy())
         self.optimizer.zero_grad(set_to_none=True)
         loss.backward()
         if cfg.grad_clip is not None:

@@ -156,9 +156,9 @@ def _assert_same_run(d1: Path, d2: Path) -> None:
     assert _same(b1["weights"], b2["weights"])
 
 
-def _run(run_dir: Path, episodes: int = 6, seed: int = 0, **kw: Any) -> Any:
+def _run(run_dir: Path, episodes: int = 6, seed: int = 0, cfg: DQNConfig = TINY, **kw: Any) -> Any:
     kw.setdefault("record_steps", True)
-    return train(kw.pop("factory", Corridor), "corridor", TINY, episodes, seed, run_dir, **kw)
+    return train(kw.pop("factory", Corridor), "corridor", cfg, episodes, seed, run_dir, **kw)
 
 
 # ----------------------------------------------------------------------------------- learning
@@ -240,12 +240,7 @@ def test_interrupted_run_resumes_exactly(tmp_path: Path) -> None:
 def test_a_prioritized_run_with_two_gradient_steps_resumes_exactly(tmp_path: Path) -> None:
     """dqn.prioritized and dqn.gradient_steps through a cut and a resume: the same run."""
     cfg = TINY.model_copy(update={"gradient_steps": 2, "prioritized": PrioritizedConfig(beta_steps=40)})
-
-    def run(d: Path, **kw: Any) -> Any:
-        kw.setdefault("eval_env_factory", Corridor)
-        return train(kw.pop("factory", Corridor), "corridor", cfg, 6, 0, d, record_steps=True, **kw)
-
-    run(tmp_path / "straight")
+    _run(tmp_path / "straight", 6, cfg=cfg, eval_env_factory=Corridor)
     _run(tmp_path / "uniform", 6, eval_env_factory=Corridor)
     ep = read_trainlog(tmp_path / "straight" / "train.h5").episodes()
     assert (
@@ -255,9 +250,11 @@ def test_a_prioritized_run_with_two_gradient_steps_resumes_exactly(tmp_path: Pat
     k = next(i for i in range(1, 6) if ep["env_steps"][i - 1] >= TINY.buffer_size and ep["steps"][i] >= 2)
     at = int(ep["env_steps"][k - 1] + ep["steps"][k] // 2 + 1)  # inside an episode, the buffer full
     with pytest.raises(KeyboardInterrupt):
-        run(tmp_path / "cut", factory=lambda: Interrupting(at_step=at))
+        _run(
+            tmp_path / "cut", 6, cfg=cfg, eval_env_factory=Corridor, factory=lambda: Interrupting(at_step=at)
+        )
     assert "priorities" in load_checkpoint(tmp_path / "cut" / "latest.pt")["agent"]["buffer"]
-    run(tmp_path / "cut", resume=True)
+    _run(tmp_path / "cut", 6, cfg=cfg, eval_env_factory=Corridor, resume=True)
     _assert_same_run(tmp_path / "straight", tmp_path / "cut")
 
 
