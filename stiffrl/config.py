@@ -795,6 +795,20 @@ class PrioritizedConfig(_Model):
     epsilon: PositiveFloat = 1e-6
 
 
+class BootstrapConfig(_Model):
+    """``dqn.bootstrap``: bootstrapped DQN (Osband et al. 2016; not the paper's) — ``heads``
+    Q-networks learnt side by side, each training episode acted (ε-greedily) by one of them drawn
+    per episode, so an exploring episode follows one consistent guess of Q for its whole length
+    ("deep" exploration) instead of dithering step by step. Every transition enters a head's loss
+    with probability ``mask_probability`` (its bootstrap mask, drawn when stored); the heads share the
+    minibatch, not their weights, targets or clipping. The greedy policy (evaluations, best.pt) is
+    argmax of the heads' mean Q — a policy file of ``heads`` members.
+    """
+
+    heads: int = Field(5, ge=2, le=32)
+    mask_probability: FiniteFloat = Field(0.5, gt=0, le=1)
+
+
 class DQNConfig(_Model):
     """DQN hyperparameters (DESIGN §5)."""
 
@@ -841,6 +855,13 @@ class DQNConfig(_Model):
         description=(
             "not the paper's: prioritised replay of transitions by their last TD error "
             "(PrioritizedConfig); null: uniform replay, the paper's"
+        ),
+    )
+    bootstrap: BootstrapConfig | None = Field(
+        None,
+        description=(
+            "not the paper's: bootstrapped DQN, several Q-networks, one acting per training episode "
+            "(BootstrapConfig); needs actors ≥ 2 and uniform replay; null: one network, the paper's"
         ),
     )
     eval_every_episodes: int = Field(50, ge=1)
@@ -917,6 +938,10 @@ class DQNConfig(_Model):
             raise ValueError("demo_every needs actors ≥ 2 (the demonstrations are actor episodes)")
         if self.focus is not None and self.actors < 2:
             raise ValueError("focus needs actors ≥ 2 (the focused draws are made per round of actors)")
+        if self.bootstrap is not None and self.actors < 2:
+            raise ValueError("bootstrap needs actors ≥ 2 (each actor episode is acted by one head)")
+        if self.bootstrap is not None and self.prioritized is not None:
+            raise ValueError("bootstrap and prioritized together are not supported (one TD error per head)")
         return self
 
     def is_demo(self, index: int) -> bool:

@@ -214,6 +214,15 @@ def test_minimal_task_validates(tmp_path: Path) -> None:
         (MINIMAL + "dqn: {prioritized: {alpha: 2}}\n", "dqn.prioritized.alpha: Input should be less"),
         (MINIMAL + "dqn: {prioritized: {beta: 1}}\n", "dqn.prioritized.beta: unknown key"),
         (
+            MINIMAL + "dqn: {actors: 2, bootstrap: {heads: 1}}\n",
+            "dqn.bootstrap.heads: Input should be greater",
+        ),
+        (MINIMAL + "dqn: {bootstrap: {heads: 3}}\n", "bootstrap needs actors ≥ 2"),
+        (
+            MINIMAL + "dqn: {actors: 2, bootstrap: {}, prioritized: {}}\n",
+            "bootstrap and prioritized together are not supported",
+        ),
+        (
             MINIMAL + "oracle: {roles: {both_off: K4, y_aligned: K4, x_aligned: K4, captured: hold}}\n",
             "oracle.roles.captured: no action named 'hold'",
         ),

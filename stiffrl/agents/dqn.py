@@ -31,6 +31,7 @@ from __future__ import annotations
 import collections
 import copy
 import io
+import itertools
 import json
 import math
 from collections.abc import Mapping, Sequence
@@ -54,6 +55,8 @@ MAX_WIDTH, MAX_LAYERS = 4096, 16  # a policy file's layer widths and hidden laye
 ENSEMBLE_VERSION = 2  # a policy file of several networks (mean Q); single networks stay version 1
 AGENT_STATE_FORMAT = "stiffrl-dqn-state"
 AGENT_STATE_VERSION = 1
+_MASK_STREAM = 0xB0075  # entropy of dqn.bootstrap's mask stream (apart from the agent's own generators)
+_HEAD_STREAM = 0x4EAD5  # entropy of the per-episode head draws
 
 
 class PolicyFileError(ValueError):
@@ -141,6 +144,98 @@ class QEnsemble(nn.Module):
         return torch.stack([m(obs) for m in self.members]).mean(dim=0)
 
 
+class BootstrappedQ(nn.Module):
+    """``heads`` Q-networks of one shape evaluated together (``dqn.bootstrap``): layer l holds the
+    heads' weights as one ``(heads, in, out)`` tensor, so a forward pass is one batched matmul per
+    layer. Head k is initialised as the k-th of ``heads`` :class:`QNetwork` drawn one after another
+    from ``generator``; :meth:`members` gives them back as :class:`QNetwork` s (policy files).
+
+    :param obs_dim: length of the observation.
+    :param n_actions: number of actions.
+    :param hidden: widths of the hidden layers.
+    :param heads: number of heads (≥ 1).
+    :param generator: initialise from this generator; None: zeros (the caller loads a state dict).
+    """
+
+    def __init__(
+        self,
+        obs_dim: int,
+        n_actions: int,
+        hidden: Sequence[int],
+        heads: int,
+        generator: torch.Generator | None = None,
+    ) -> None:
+        super().__init__()
+        if heads < 1:
+            raise ValueError("heads must be ≥ 1")
+        self.obs_dim, self.n_actions, self.heads = int(obs_dim), int(n_actions), int(heads)
+        self.hidden = [int(h) for h in hidden]
+        widths = [self.obs_dim, *self.hidden, self.n_actions]
+        self.weight = nn.ParameterList(
+            [nn.Parameter(torch.zeros(self.heads, a, b)) for a, b in itertools.pairwise(widths)]
+        )
+        self.bias = nn.ParameterList([nn.Parameter(torch.zeros(self.heads, 1, b)) for b in widths[1:]])
+        if generator is not None:
+            self.load_members(
+                [QNetwork(self.obs_dim, self.n_actions, self.hidden, generator) for _ in range(self.heads)]
+            )
+
+    def _linears(self, net: QNetwork) -> list[nn.Linear]:
+        return [m for m in net.net if isinstance(m, nn.Linear)]
+
+    def load_members(self, members: Sequence[QNetwork]) -> None:
+        """Set head k to ``members[k]``'s weights."""
+        if len(members) != self.heads:
+            raise ValueError(f"{len(members)} networks for {self.heads} heads")
+        with torch.no_grad():
+            for k, m in enumerate(members):
+                for layer, lin in enumerate(self._linears(m)):
+                    self.weight[layer][k].copy_(lin.weight.T)
+                    self.bias[layer][k, 0].copy_(lin.bias)
+
+    def members(self) -> list[QNetwork]:
+        """The heads as separate networks (copies), in order."""
+        out = []
+        with torch.no_grad():
+            for k in range(self.heads):
+                m = QNetwork(self.obs_dim, self.n_actions, self.hidden)
+                for layer, lin in enumerate(self._linears(m)):
+                    lin.weight.copy_(self.weight[layer][k].T)
+                    lin.bias.copy_(self.bias[layer][k, 0])
+                out.append(m)
+        return out
+
+    def forward(self, obs: torch.Tensor) -> torch.Tensor:
+        """Every head's Q-values: ``(heads, n_actions)`` for one observation, ``(heads, B, n_actions)``
+        for a batch of B."""
+        single = obs.dim() == 1
+        x = obs.reshape(1, -1, self.obs_dim).expand(self.heads, -1, -1)
+        last = len(self.weight) - 1
+        for layer, (w, b) in enumerate(zip(self.weight, self.bias, strict=True)):
+            x = torch.baddbmm(b, x, w)
+            if layer < last:
+                x = torch.relu(x)
+        return x[:, 0] if single else x
+
+
+def clip_grad_norm_per_head(params: Sequence[torch.Tensor], max_norm: float) -> None:
+    """:func:`torch.nn.utils.clip_grad_norm_` for every head of a :class:`BootstrappedQ` apart: head
+    k's gradients (slice k of every parameter) scaled by min(1, max_norm / (‖g_k‖ + 1e-6))."""
+    grads = [p.grad for p in params if p.grad is not None]
+    if not grads:
+        return
+    sq = torch.stack([g.pow(2).flatten(1).sum(1) for g in grads]).sum(0)
+    coef = torch.clamp(max_norm / (sq.sqrt() + 1e-6), max=1.0)
+    for g in grads:
+        g.mul_(coef.view(-1, *([1] * (g.dim() - 1))))
+
+
+def bootstrap_head(seed: int, index: int, heads: int) -> int:
+    """The head that acts training episode ``index`` of a run seeded ``seed`` (``dqn.bootstrap``):
+    uniform over ``heads``, from its own stream (never the agent's or the actors')."""
+    return int(np.random.default_rng(np.random.SeedSequence([_HEAD_STREAM, seed, index])).integers(heads))
+
+
 # --------------------------------------------------------------------------------------------------
 # replay buffer
 # --------------------------------------------------------------------------------------------------
@@ -149,7 +244,8 @@ class Batch:
     """A sampled minibatch (numpy arrays, first axis = batch).
 
     ``indices`` and ``weights`` (the rows drawn and their importance-sampling weights) are set by a
-    :class:`PrioritizedReplayBuffer` only.
+    :class:`PrioritizedReplayBuffer` only; ``masks`` ``(batch, heads)`` by a buffer with ``heads``
+    (``dqn.bootstrap``).
     """
 
     obs: np.ndarray
@@ -159,6 +255,7 @@ class Batch:
     terminated: np.ndarray
     indices: np.ndarray | None = None
     weights: np.ndarray | None = None
+    masks: np.ndarray | None = None
 
 
 class ReplayBuffer:
@@ -173,11 +270,15 @@ class ReplayBuffer:
 
     :param capacity: number of transitions kept; the oldest is overwritten first.
     :param obs_dim: length of the observation.
+    :param heads: > 0: every row also keeps a bootstrap mask of this many 0/1 entries
+        (``dqn.bootstrap``); 0: none.
     """
 
-    def __init__(self, capacity: int, obs_dim: int) -> None:
+    def __init__(self, capacity: int, obs_dim: int, heads: int = 0) -> None:
         if capacity < 1:
             raise ValueError("capacity must be ≥ 1")
+        self.heads = int(heads)
+        self.masks = np.zeros((capacity, self.heads), dtype=np.float32) if self.heads else None
         self.capacity = int(capacity)
         self.obs_dim = int(obs_dim)
         self.obs = np.zeros((self.capacity, self.obs_dim), dtype=np.float32)
@@ -200,12 +301,22 @@ class ReplayBuffer:
             self.actions[i],
             self.rewards[i],
             self.terminated[i],
+            None if self.masks is None else self.masks[i].copy(),
         )
 
     def add(
-        self, obs: np.ndarray, action: int, reward: float, next_obs: np.ndarray, terminated: bool
+        self,
+        obs: np.ndarray,
+        action: int,
+        reward: float,
+        next_obs: np.ndarray,
+        terminated: bool,
+        mask: np.ndarray | None = None,
     ) -> None:
-        """Store one transition (observations are cast to float32)."""
+        """Store one transition (observations are cast to float32); ``mask``: its bootstrap mask,
+        ``heads`` entries, required exactly when the buffer has heads."""
+        if (mask is None) != (self.masks is None):
+            raise ValueError("a bootstrap mask is needed exactly when the buffer has heads")
         i = self.ptr
         if self._mark is not None and self.size == self.capacity:
             self._journal.append((i, self._row(i)))
@@ -214,6 +325,8 @@ class ReplayBuffer:
         self.actions[i] = action
         self.rewards[i] = reward
         self.terminated[i] = float(terminated)
+        if self.masks is not None:
+            self.masks[i] = mask
         self.ptr = (i + 1) % self.capacity
         self.size = min(self.size + 1, self.capacity)
 
@@ -227,7 +340,12 @@ class ReplayBuffer:
             raise ValueError("cannot sample from an empty replay buffer")
         idx = rng.integers(0, self.size, size=batch_size)
         return Batch(
-            self.obs[idx], self.actions[idx], self.rewards[idx], self.next_obs[idx], self.terminated[idx]
+            self.obs[idx],
+            self.actions[idx],
+            self.rewards[idx],
+            self.next_obs[idx],
+            self.terminated[idx],
+            masks=None if self.masks is None else self.masks[idx],
         )
 
     # -------------------------------------------------------------------------------- undo
@@ -240,7 +358,7 @@ class ReplayBuffer:
         """Undo every :meth:`add` since the last :meth:`mark` (no-op without a mark)."""
         if self._mark is None:
             return
-        for i, (o, no, a, r, t) in reversed(self._journal):
+        for i, (o, no, a, r, t, m) in reversed(self._journal):
             self.obs[i], self.next_obs[i], self.actions[i], self.rewards[i], self.terminated[i] = (
                 o,
                 no,
@@ -248,6 +366,8 @@ class ReplayBuffer:
                 r,
                 t,
             )
+            if self.masks is not None:
+                self.masks[i] = m
         self.ptr, self.size = self._mark
         self._journal = []
 
@@ -269,6 +389,7 @@ class ReplayBuffer:
             "actions": t(self.actions),
             "rewards": t(self.rewards),
             "terminated": t(self.terminated),
+            **({"masks": t(self.masks)} if self.masks is not None else {}),
         }
 
     def load_state_dict(self, state: Mapping[str, Any]) -> None:
@@ -282,8 +403,17 @@ class ReplayBuffer:
                 f"replay buffer of capacity {state['capacity']} × {state['obs_dim']} cannot be loaded "
                 f"into one of {self.capacity} × {self.obs_dim}"
             )
+        if ("masks" in state) != (self.masks is not None):
+            raise ValueError("replay buffer state and buffer disagree on bootstrap masks (dqn.bootstrap)")
         n = int(state["size"])
-        for name in ("obs", "next_obs", "actions", "rewards", "terminated"):
+        for name in (
+            "obs",
+            "next_obs",
+            "actions",
+            "rewards",
+            "terminated",
+            *(("masks",) if self.heads else ()),
+        ):
             arr = getattr(self, name)
             arr[:] = 0
             arr[:n] = state[name].numpy()
@@ -351,11 +481,17 @@ class PrioritizedReplayBuffer(ReplayBuffer):
         return self.tree[self._leaf0 : self._leaf0 + self.capacity]
 
     def add(
-        self, obs: np.ndarray, action: int, reward: float, next_obs: np.ndarray, terminated: bool
+        self,
+        obs: np.ndarray,
+        action: int,
+        reward: float,
+        next_obs: np.ndarray,
+        terminated: bool,
+        mask: np.ndarray | None = None,
     ) -> None:
-        """Store one transition at the largest priority so far."""
+        """Store one transition at the largest priority so far (no heads: ``mask`` must be None)."""
         i = self.ptr
-        super().add(obs, action, reward, next_obs, terminated)
+        super().add(obs, action, reward, next_obs, terminated, mask)
         tree, node = self.tree, i + self._leaf0  # one leaf: a scalar walk up is ≈ 10× the array one
         tree[node] = self.max_priority
         node >>= 1
@@ -476,16 +612,32 @@ class DQNAgent:
         np_ss, torch_ss = np.random.SeedSequence(self.seed).spawn(2)
         self.rng = np.random.default_rng(np_ss)
         self.torch_gen = torch.Generator().manual_seed(int(torch_ss.generate_state(1, np.uint64)[0]))
-        self.q = QNetwork(self.obs_dim, self.n_actions, cfg.hidden, generator=self.torch_gen).to(self.device)
-        self.q_target = QNetwork(self.obs_dim, self.n_actions, cfg.hidden).to(self.device)
+        boot = cfg.bootstrap
+        self.heads = boot.heads if boot is not None else 0
+
+        def network(generator: torch.Generator | None = None) -> QNetwork | BootstrappedQ:
+            if boot is not None:
+                return BootstrappedQ(self.obs_dim, self.n_actions, cfg.hidden, boot.heads, generator)
+            return QNetwork(self.obs_dim, self.n_actions, cfg.hidden, generator=generator)
+
+        self.q = network(self.torch_gen).to(self.device)
+        self.q_target = network().to(self.device)
         self.q_target.load_state_dict(self.q.state_dict())
         self.q_target.requires_grad_(False)
         # dqn.average_tau: the Polyak-averaged copy that acts greedily (evaluations, policy files)
-        self.q_avg: QNetwork | None = None
+        self.q_avg: QNetwork | BootstrappedQ | None = None
         if cfg.average_tau is not None:
-            self.q_avg = QNetwork(self.obs_dim, self.n_actions, cfg.hidden).to(self.device)
+            self.q_avg = network().to(self.device)
             self.q_avg.load_state_dict(self.q.state_dict())
             self.q_avg.requires_grad_(False)
+        # dqn.bootstrap: the masks' own stream (the agent's generators draw what they always drew),
+        # and the greedy ensemble of the heads, rebuilt after the weights change
+        self.mask_rng = (
+            np.random.default_rng(np.random.SeedSequence([_MASK_STREAM, self.seed]))
+            if boot is not None
+            else None
+        )
+        self._greedy_ensemble: QEnsemble | None = None
         # (average, online) parameter lists for the per-step lerp: the tensors stay the same objects
         # (load_state_dict copies into them), so the lists are built once
         self._avg_pairs = (
@@ -496,7 +648,7 @@ class DQNAgent:
         self.buffer: ReplayBuffer = (
             PrioritizedReplayBuffer(cfg.buffer_size, self.obs_dim, cfg.prioritized)
             if cfg.prioritized is not None
-            else ReplayBuffer(cfg.buffer_size, self.obs_dim)
+            else ReplayBuffer(cfg.buffer_size, self.obs_dim, heads=self.heads)
         )
         self.epsilon = float(cfg.epsilon_start)
         self.env_steps = 0
@@ -510,9 +662,21 @@ class DQNAgent:
 
     # ------------------------------------------------------------------------------ acting
     @property
-    def greedy_net(self) -> QNetwork:
-        """The network of the greedy policy: the Polyak average (``dqn.average_tau``) or the online one."""
-        return self.q_avg if self.q_avg is not None else self.q
+    def greedy_net(self) -> QNetwork | QEnsemble:
+        """The network of the greedy policy: the Polyak average (``dqn.average_tau``) or the online
+        one; with ``dqn.bootstrap`` the mean-Q ensemble of its heads (as a policy file holds them)."""
+        net = self.q_avg if self.q_avg is not None else self.q
+        if isinstance(net, BootstrappedQ):
+            if self._greedy_ensemble is None:
+                self._greedy_ensemble = QEnsemble(net.members()).to(self.device)
+            return self._greedy_ensemble
+        return net
+
+    @property
+    def online_net(self) -> QNetwork | QEnsemble:
+        """The network the training actors explore with: the online one (with ``dqn.bootstrap``
+        its heads as an ensemble, of which each actor episode takes one member)."""
+        return QEnsemble(self.q.members()) if isinstance(self.q, BootstrappedQ) else self.q
 
     def _obs_tensor(self, obs: np.ndarray) -> torch.Tensor:
         return torch.as_tensor(np.asarray(obs, dtype=np.float32), device=self.device)
@@ -530,6 +694,8 @@ class DQNAgent:
         """
         if not greedy and self.rng.random() < self.epsilon:
             return int(self.rng.integers(self.n_actions))
+        if not greedy and self.heads:
+            raise RuntimeError("a bootstrapped agent explores through actor episodes, one head each")
         net = self.greedy_net if greedy else self.q
         with torch.no_grad():
             return int(torch.argmax(net(self._obs_tensor(obs))).item())
@@ -553,7 +719,7 @@ class DQNAgent:
         """
         cfg = self.cfg
         if cfg.n_step == 1:
-            self.buffer.add(obs, action, reward, next_obs, terminated)
+            self.buffer.add(obs, action, reward, next_obs, terminated, self._draw_mask())
         else:
             self._pending.append((np.array(obs, dtype=np.float32), int(action), float(reward)))
             if terminated:
@@ -578,11 +744,20 @@ class DQNAgent:
         for k, (_, _, r) in enumerate(self._pending):
             ret += gamma**k * r
         obs, action, _ = self._pending.popleft()
-        self.buffer.add(obs, action, ret, next_obs, terminated)
+        self.buffer.add(obs, action, ret, next_obs, terminated, self._draw_mask())
+
+    def _draw_mask(self) -> np.ndarray | None:
+        """A stored transition's bootstrap mask: head k learns from it with probability
+        ``mask_probability`` (``dqn.bootstrap``); None without heads."""
+        if self.mask_rng is None or self.cfg.bootstrap is None:
+            return None
+        return (self.mask_rng.random(self.heads) < self.cfg.bootstrap.mask_probability).astype(np.float32)
 
     def learn(self) -> float:
         """One gradient step on a replay minibatch; syncs the target every ``target_sync_steps``."""
         cfg = self.cfg
+        if self.heads:
+            return self._learn_heads()
         per = self.buffer if isinstance(self.buffer, PrioritizedReplayBuffer) else None
         if per is not None:
             b = per.sample(cfg.batch_size, self.rng, beta=per.beta(self.grad_steps))
@@ -614,13 +789,53 @@ class DQNAgent:
         if cfg.grad_clip is not None:
             nn.utils.clip_grad_norm_(self.q.parameters(), cfg.grad_clip)
         self.optimizer.step()
+        self._after_step()
+        return float(loss.item())
+
+    def _after_step(self) -> None:
+        """What follows every optimiser step: the average's lerp, the count, the target sync."""
+        cfg = self.cfg
         if self._avg_pairs is not None:
             with torch.no_grad():
                 torch._foreach_lerp_(*self._avg_pairs, float(cfg.average_tau))
+        self._greedy_ensemble = None
         self.grad_steps += 1
         if self.grad_steps % cfg.target_sync_steps == 0:
             self.q_target.load_state_dict(self.q.state_dict())
-        return float(loss.item())
+
+    def _learn_heads(self) -> float:
+        """:meth:`learn` for ``dqn.bootstrap``: every head's TD loss on the shared minibatch, each
+        transition weighted by its mask entry for the head (the loss is Σ_k mean_b m_bk ℓ_bk, so head
+        k's gradient is its own masked mean), each head's gradient clipped by itself. Returns the
+        loss per head (the mean over heads)."""
+        cfg = self.cfg
+        b = self.buffer.sample(cfg.batch_size, self.rng)
+        assert b.masks is not None  # a buffer with heads
+        dev = self.device
+        obs = torch.from_numpy(b.obs).to(dev)
+        next_obs = torch.from_numpy(b.next_obs).to(dev)
+        actions = torch.from_numpy(b.actions).to(dev)
+        rewards = torch.from_numpy(b.rewards).to(dev)
+        term = torch.from_numpy(b.terminated).to(dev)
+        masks = torch.from_numpy(np.ascontiguousarray(b.masks.T)).to(dev)  # (heads, batch)
+        heads, batch = masks.shape
+        with torch.no_grad():
+            if cfg.double:
+                best_next = self.q(next_obs).argmax(dim=2, keepdim=True)
+                next_value = self.q_target(next_obs).gather(2, best_next).squeeze(2)
+            else:
+                next_value = self.q_target(next_obs).max(dim=2).values
+            target = rewards + self._gamma_n * (1.0 - term) * next_value  # (heads, batch)
+        index = actions.view(1, batch, 1).expand(heads, batch, 1)
+        q = self.q(obs).gather(2, index).squeeze(2)
+        loss = (masks * F.smooth_l1_loss(q, target, reduction="none")).sum() / batch
+        self.optimizer.zero_grad(set_to_none=True)
+        loss.backward()
+        if cfg.grad_clip is not None:
+            clip_grad_norm_per_head(list(self.q.parameters()), cfg.grad_clip)
+        self.optimizer.step()
+        self._after_step()
+        return float(loss.item()) / heads
 
     def end_episode(self) -> None:
         """Count the episode and decay ε ← max(ε_min, β·ε) (the paper decays per episode)."""
@@ -654,6 +869,11 @@ class DQNAgent:
             "episodes": self.episodes,
             "np_rng": json.dumps(self.rng.bit_generator.state),
             "torch_rng": self.torch_gen.get_state(),
+            **(
+                {"mask_rng": json.dumps(self.mask_rng.bit_generator.state)}
+                if self.mask_rng is not None
+                else {}
+            ),
         }
 
     def load_state_dict(self, state: Mapping[str, Any]) -> None:
@@ -688,6 +908,9 @@ class DQNAgent:
         self.episodes = int(state["episodes"])
         self.rng.bit_generator.state = json.loads(state["np_rng"])
         self.torch_gen.set_state(state["torch_rng"])
+        if self.mask_rng is not None:
+            self.mask_rng.bit_generator.state = json.loads(state["mask_rng"])
+        self._greedy_ensemble = None
 
     def snapshot(self) -> None:
         """Remember the current state in memory (cheap: no buffer copy, the buffer journals instead)."""
@@ -806,19 +1029,32 @@ def policy_bytes(agent: DQNAgent, meta: Mapping[str, Any] | None = None, *, onli
     """The bytes :func:`save_policy` would write (for shipping a policy to workers without a file);
     ``online``: of the online network instead (the weights that training actors explore with)."""
     buf = io.BytesIO()
-    torch.save(_policy_data(agent, meta, agent.q if online else agent.greedy_net), buf)
+    torch.save(_policy_data(agent, meta, agent.online_net if online else agent.greedy_net), buf)
     return buf.getvalue()
 
 
 def _policy_data(
-    agent: DQNAgent, meta: Mapping[str, Any] | None, net: QNetwork | None = None
+    agent: DQNAgent, meta: Mapping[str, Any] | None, net: QNetwork | QEnsemble | None = None
 ) -> dict[str, Any]:
     net = agent.greedy_net if net is None else net
+    if isinstance(net, QEnsemble):  # dqn.bootstrap's heads
+        return _ensemble_data(net, meta)
     return {
         "format": POLICY_FORMAT,
         "version": POLICY_VERSION,
         **_network_fields(net),
         "weights": _weights(net),
+        **_meta_fields(meta),
+    }
+
+
+def _ensemble_data(ens: QEnsemble, meta: Mapping[str, Any] | None) -> dict[str, Any]:
+    return {
+        "format": POLICY_FORMAT,
+        "version": ENSEMBLE_VERSION,
+        **_network_fields(ens),
+        "members": [_weights(m) for m in ens.members],
+        "combine": "mean_q",
         **_meta_fields(meta),
     }
 
@@ -861,16 +1097,7 @@ def save_ensemble(
         ValueError: no members, or members of different shapes.
         TypeError: a metadata value that is not plain.
     """
-    ens = QEnsemble(list(members))
-    data = {
-        "format": POLICY_FORMAT,
-        "version": ENSEMBLE_VERSION,
-        **_network_fields(ens),
-        "members": [_weights(m) for m in ens.members],
-        "combine": "mean_q",
-        **_meta_fields(meta),
-    }
-    atomic_torch_save(data, path)
+    atomic_torch_save(_ensemble_data(QEnsemble(list(members)), meta), path)
 
 
 class GreedyPolicy:
@@ -997,8 +1224,23 @@ def _policy_of_checkpoint(path: Path, ck: Mapping[str, Any]) -> dict[str, Any]:
         raise PolicyFileError(f"{path}: not a stiffrl policy file or training checkpoint")
     try:
         hidden = list(agent["config"]["hidden"])
-    except (KeyError, TypeError):
+        boot = agent["config"].get("bootstrap")
+    except (KeyError, TypeError, AttributeError):
         raise PolicyFileError(f"{path}: training checkpoint without a network configuration") from None
+    if boot is not None:  # dqn.bootstrap: the online heads as an ensemble file
+        try:
+            sizes = [int(agent["obs_dim"]), int(agent["n_actions"]), *map(int, hidden)]
+            if not (1 <= int(boot["heads"]) <= MAX_ENSEMBLE and len(hidden) <= MAX_LAYERS) or not all(
+                1 <= w <= MAX_WIDTH for w in sizes
+            ):  # sized before anything is allocated: a checkpoint is untrusted input
+                raise ValueError("sizes")
+            heads = BootstrappedQ(sizes[0], sizes[1], sizes[2:], int(boot["heads"]))
+            heads.load_state_dict(agent["q"], strict=True)
+        except (KeyError, TypeError, ValueError, RuntimeError):
+            raise PolicyFileError(f"{path}: training checkpoint with inconsistent bootstrap heads") from None
+        data = _ensemble_data(QEnsemble(heads.members()), {"task_name": ck.get("task_name", "")})
+        data["meta"] = {"checkpoint_episodes": ck.get("episodes_done")}
+        return data
     return {
         "format": POLICY_FORMAT,
         "version": POLICY_VERSION,

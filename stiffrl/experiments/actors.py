@@ -50,6 +50,8 @@ class ActorJob:
         policy: the round's network, as a policy file's bytes.
         demo: acted by the task's oracle instead (``dqn.demo_every``); ε and the network unused.
         hole_error_mm: the episode's hole error (``dqn.focus``), or None: the env draws it.
+        head: ``dqn.bootstrap``: the member of ``policy`` (an ensemble of the heads) that acts the
+            episode; None: the whole policy (argmax of its mean Q).
     """
 
     seed: int
@@ -59,6 +61,7 @@ class ActorJob:
     policy: bytes
     demo: bool = False
     hole_error_mm: tuple[float, float] | None = None
+    head: int | None = None
 
 
 @dataclass
@@ -102,14 +105,28 @@ class _Greedy:
             self._oracle = make_baseline(task, "oracle")
         return self._oracle
 
-    def q_values(self, policy: bytes) -> Callable[[np.ndarray], np.ndarray]:
+    def q_values(self, policy: bytes, head: int | None = None) -> Callable[[np.ndarray], np.ndarray]:
+        """Q(s, ·) of the round's network, or of its member ``head`` (``dqn.bootstrap``)."""
         key = hashlib.sha256(policy).hexdigest()
         if key != self._key:
             from stiffrl.agents.dqn import load_policy
 
             self._policy = load_policy(".actor-policy.pt", content=policy)
             self._key = key
-        return self._policy.q_values
+        if head is None:
+            return self._policy.q_values  # type: ignore[no-any-return]
+        import torch
+
+        members = getattr(self._policy.net, "members", None)
+        if members is None or not 0 <= head < len(members):
+            raise ValueError(f"actor job names head {head} of a policy without it")
+        member = members[head]
+
+        def q(obs: np.ndarray) -> np.ndarray:
+            with torch.no_grad():
+                return member(torch.as_tensor(np.asarray(obs, dtype=np.float32))).numpy()  # type: ignore[no-any-return]
+
+        return q
 
 
 def run_actor_episode(env: Any, greedy: _Greedy, job: ActorJob) -> ActorEpisode:
@@ -127,7 +144,7 @@ def actor_episode_steps(env: Any, greedy: _Greedy, job: ActorJob) -> Generator[N
     """:func:`run_actor_episode` as a generator that yields after every env step and returns the
     episode: a process with other work (the learner) runs an episode a step at a time."""
     t_ep = time.perf_counter()
-    q_values = None if job.demo else greedy.q_values(job.policy)
+    q_values = None if job.demo else greedy.q_values(job.policy, job.head)
     rng = actor_rng(job.seed, job.index)
     n_actions = int(env.action_space.n)
     t0 = time.perf_counter()

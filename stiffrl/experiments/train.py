@@ -50,6 +50,7 @@ from stiffrl import __version__
 from stiffrl.agents.dqn import (
     DQNAgent,
     atomic_torch_save,
+    bootstrap_head,
     config_diff,
     policy_bytes,
     safe_torch_load,
@@ -462,6 +463,7 @@ def _round_jobs(
             weights,
             cfg.is_demo(start + j),
             errors[j],
+            None if cfg.bootstrap is None else bootstrap_head(seed, start + j, cfg.bootstrap.heads),
         )
         for j in range(n)
     ]
@@ -630,6 +632,8 @@ def _learn_episode_steps(
         extra = {**extra, "demo": float(job.demo)}
     if agent.cfg.focus is not None:  # which episodes drew a focused hole error (dqn.focus)
         extra = {**extra, "focus": float(job.hole_error_mm is not None)}
+    if job.head is not None:  # which head acted the episode (dqn.bootstrap)
+        extra = {**extra, "head": float(job.head)}
     row = {
         "episode": ep.index + 1,
         "return": float(np.sum(ep.rewards)),

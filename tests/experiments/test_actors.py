@@ -17,7 +17,9 @@ import torch
 from test_train import TINY, TOY, Corridor, _assert_same_run, _same
 from typer.testing import CliRunner
 
+from stiffrl.agents.dqn import load_policy
 from stiffrl.cli import app
+from stiffrl.config import BootstrapConfig
 from stiffrl.experiments.actors import (
     ActorEpisode,
     ActorJob,
@@ -33,6 +35,7 @@ from stiffrl.io.trainlog import differing_columns, read_trainlog
 ROOT = Path(__file__).resolve().parents[2]
 ACTORS3 = TINY.model_copy(update={"actors": 3, "eval_every_episodes": 4})
 PIPE3 = ACTORS3.model_copy(update={"pipeline": True})
+BOOT3 = PIPE3.model_copy(update={"bootstrap": BootstrapConfig(heads=3, mask_probability=0.5)})
 
 
 def reversed_collector(make_env: Callable[[], Any]) -> Callable[..., list[ActorEpisode]]:
@@ -226,11 +229,13 @@ def test_the_pipeline_learns_the_corridor(tmp_path: Path) -> None:
     assert res.best_eval is not None and res.best_eval.success_rate == 1.0
 
 
+@pytest.mark.parametrize("cfg", [PIPE3, BOOT3], ids=["one-network", "bootstrap"])
 @pytest.mark.parametrize("cut_at", ["collect", "learning"])
-def test_an_interrupted_pipelined_run_resumes_exactly(tmp_path: Path, cut_at: str) -> None:
+def test_an_interrupted_pipelined_run_resumes_exactly(tmp_path: Path, cut_at: str, cfg: Any) -> None:
     """Ctrl-C while the third round is collected — before, or in the middle of, the learner's steps
-    on the second — saves the state after the rounds learnt; resuming gives the uninterrupted run."""
-    train(Corridor, "corridor", PIPE3, 11, 5, tmp_path / "straight", record_steps=True)
+    on the second — saves the state after the rounds learnt; resuming gives the uninterrupted run
+    (with dqn.bootstrap too: the heads, their masks and the masks' stream are in the checkpoint)."""
+    train(Corridor, "corridor", cfg, 11, 5, tmp_path / "straight", record_steps=True)
     n = [0]
 
     def dies_in_round_3(
@@ -246,12 +251,12 @@ def test_an_interrupted_pipelined_run_resumes_exactly(tmp_path: Path, cut_at: st
 
     with pytest.raises(KeyboardInterrupt):
         train(
-            Corridor, "corridor", PIPE3, 11, 5, tmp_path / "cut", record_steps=True, collector=dies_in_round_3
+            Corridor, "corridor", cfg, 11, 5, tmp_path / "cut", record_steps=True, collector=dies_in_round_3
         )
     # round 3 (episodes 5–7) was being collected while round 2 (episode 4) was learnt: 3 episodes done
     assert load_checkpoint(tmp_path / "cut" / "latest.pt")["episodes_done"] == 3
     assert len(read_trainlog(tmp_path / "cut" / "train.h5").episodes()["episode"]) == 3
-    train(Corridor, "corridor", PIPE3, 11, 5, tmp_path / "cut", resume=True, record_steps=True)
+    train(Corridor, "corridor", cfg, 11, 5, tmp_path / "cut", resume=True, record_steps=True)
     _assert_same_run(tmp_path / "straight", tmp_path / "cut")
     _assert_same_actor_weights(tmp_path / "straight", tmp_path / "cut")
 
@@ -411,3 +416,55 @@ def test_the_pipeline_submits_the_round_after_next_before_the_next_is_gathered(t
     assert at["submit", 0] < at["submit", 3] < at["gather", 0]  # a session's first two rounds at once
     for r, r1, r2 in [(0, 3, 4), (3, 4, 7), (4, 7, 8)]:
         assert at["gather", r] < at["submit", r2] < at["gather", r1]
+
+
+# ------------------------------------------------------------------------------ bootstrapped heads
+def test_a_bootstrapped_run_is_the_same_whoever_collects_and_each_episode_is_one_heads(
+    tmp_path: Path,
+) -> None:
+    """dqn.bootstrap: each actor episode is acted by the head drawn for it; the run does not depend
+    on the collector; the greedy evaluations and best.pt are the heads' mean Q."""
+    train(Corridor, "corridor", BOOT3, 11, 9, tmp_path / "a", record_steps=True)
+    train(
+        Corridor, "corridor", BOOT3, 11, 9, tmp_path / "b", record_steps=True, collector=_fresh_envs_reversed
+    )
+    _assert_same_run(tmp_path / "a", tmp_path / "b")
+    _assert_same_actor_weights(tmp_path / "a", tmp_path / "b")
+    ep = read_trainlog(tmp_path / "a" / "train.h5").episodes()
+    assert len(set(ep["head"].tolist())) > 1 and set(ep["head"].tolist()) <= {0.0, 1.0, 2.0}
+    best = load_policy(tmp_path / "a" / "best.pt")
+    assert len(best.net.members) == 3
+    # an actor job with a head acts as that member alone would (ε = 0: argmax of its Q)
+    weights = load_checkpoint(tmp_path / "a" / "latest.pt")["actor_policy"].numpy().tobytes()
+    env = Corridor()
+    members = load_policy("actor.pt", content=weights).net.members
+    for head in range(3):
+        got = run_actor_episode(env, _Greedy(), ActorJob(11, 0, 5, 0.0, weights, head=head))
+        obs = got.obs[:-1]
+        with torch.no_grad():
+            want = members[head](torch.from_numpy(obs)).argmax(1).numpy()
+        assert np.array_equal(got.actions, want)
+
+
+def test_a_bootstrapped_pipeline_learns_the_corridor(tmp_path: Path) -> None:
+    cfg = TOY.model_copy(update={"actors": 4, "pipeline": True, "bootstrap": BootstrapConfig(heads=4)})
+    res = train(Corridor, "corridor", cfg, 150, 3, tmp_path)
+    ev = read_trainlog(tmp_path / "train.h5").evals()
+    assert ev["success_rate"][0] <= 0.2
+    assert ev["success_rate"][-3:].mean() >= 0.9
+    assert res.best_eval is not None and res.best_eval.success_rate == 1.0
+
+
+@pytest.mark.slow
+def test_train_with_bootstrap_gives_the_same_run_folder_on_1_and_2_processes(tmp_path: Path) -> None:
+    """`stiffrl train` on the simulator with dqn.bootstrap (pipelined actors, three heads): the run
+    folders of 1 and 2 worker processes are identical but for wall-clock fields."""
+    task = _smoke_task(
+        tmp_path,
+        "peg-smoke-boot",
+        "  actors: 2\n  pipeline: true\n  eval_every_episodes: 3\n  bootstrap: {heads: 3}\n",
+    )
+    runs = _train_on_1_and_2_workers(task, 5, tmp_path)
+    _assert_same_run(*runs)
+    _assert_same_actor_weights(*runs)
+    assert len(load_policy(runs[0] / "best.pt").net.members) == 3

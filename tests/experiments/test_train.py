@@ -153,7 +153,8 @@ def _assert_same_run(d1: Path, d2: Path) -> None:
     assert c1["episodes_done"] == c2["episodes_done"]
     assert _same(c1["best"], c2["best"])
     b1, b2 = (torch.load(d / "best.pt", weights_only=True) for d in (d1, d2))
-    assert _same(b1["weights"], b2["weights"])
+    key = "members" if "members" in b1 else "weights"  # an ensemble (dqn.bootstrap's heads) or one net
+    assert _same(b1[key], b2[key])
 
 
 def _run(run_dir: Path, episodes: int = 6, seed: int = 0, cfg: DQNConfig = TINY, **kw: Any) -> Any:
