@@ -1,10 +1,12 @@
-"""Cost of the learner's replay: a gradient step with uniform and with prioritised replay, in µs.
+"""Cost of the learner's replay: a gradient step with uniform replay, with prioritised replay and
+with bootstrapped heads, in µs.
 
-Run: ``python benchmarks/bench_replay.py [TASK] [--number 500] [--repeat 5]``. The task's ``dqn``
-section (``tasks/peg.yaml``: 64 × 64, minibatches of 64, a 50 000-row buffer) with
-``prioritized`` off and on, each buffer filled with random rows; then the prioritised buffer's own
-operations (a minibatch draw, a priority update, one new row). Each entry is the best of
-``repeat`` timings of ``number`` calls, the two agents alternated (the machine is shared).
+Run: ``python benchmarks/bench_replay.py [TASK] [--number 500] [--repeat 5] [--heads 5]``. The
+task's ``dqn`` section (``tasks/peg.yaml``: 64 × 64, minibatches of 64, a 50 000-row buffer) with
+``prioritized`` off and on, and with ``bootstrap: {heads: H}`` (one batched module of H networks),
+each buffer filled with random rows; then the prioritised buffer's own operations (a minibatch draw,
+a priority update, one new row). Each entry is the best of ``repeat`` timings of ``number`` calls,
+the agents alternated (the machine is shared).
 """
 
 from __future__ import annotations
@@ -21,13 +23,14 @@ import numpy as np
 import torch
 
 from stiffrl.agents.dqn import DQNAgent, PrioritizedReplayBuffer
-from stiffrl.config import PrioritizedConfig, load_task
+from stiffrl.config import BootstrapConfig, PrioritizedConfig, load_task
 
 
 def _fill(agent: DQNAgent, rng: np.random.Generator) -> None:
     for _ in range(agent.buffer.capacity):
+        mask = None if agent.buffer.masks is None else (rng.random(agent.heads) < 0.5).astype(np.float32)
         agent.buffer.add(
-            rng.normal(size=8), int(rng.integers(agent.n_actions)), 0.0, rng.normal(size=8), False
+            rng.normal(size=8), int(rng.integers(agent.n_actions)), 0.0, rng.normal(size=8), False, mask
         )
 
 
@@ -43,14 +46,19 @@ def main() -> int:
     ap.add_argument("task", nargs="?", default=str(Path(__file__).parents[1] / "tasks" / "peg.yaml"))
     ap.add_argument("--number", type=int, default=500)
     ap.add_argument("--repeat", type=int, default=5)
+    ap.add_argument("--heads", type=int, default=5, help="dqn.bootstrap heads for the third agent")
     args = ap.parse_args()
     torch.set_num_threads(1)
     task = load_task(Path(args.task))
-    cfg = task.dqn.model_copy(update={"prioritized": None})
+    cfg = task.dqn.model_copy(update={"prioritized": None, "bootstrap": None})
     per_cfg = cfg.model_copy(update={"prioritized": task.dqn.prioritized or PrioritizedConfig()})
+    boot_cfg = cfg.model_copy(
+        update={"bootstrap": BootstrapConfig(heads=args.heads), "actors": max(cfg.actors, 2)}
+    )
     agents = {
         "uniform": DQNAgent(8, task.n_actions, cfg, 0),
         "prioritized": DQNAgent(8, task.n_actions, per_cfg, 0),
+        "bootstrap": DQNAgent(8, task.n_actions, boot_cfg, 0),
     }
     for agent in agents.values():
         _fill(agent, np.random.default_rng(0))
@@ -72,10 +80,12 @@ def main() -> int:
         f"{task.name}: {cfg.hidden} network, minibatch {cfg.batch_size}, buffer {cfg.buffer_size} "
         f"(µs, best of {args.repeat} × {args.number})"
     )
-    print("| gradient step, uniform | gradient step, prioritised | ratio |")
-    print("|---|---|---|")
+    u = best["uniform"]
+    print(f"| gradient step, uniform | prioritised | ratio | {args.heads} bootstrapped heads | ratio |")
+    print("|---|---|---|---|---|")
     print(
-        f"| {best['uniform']:.0f} | {best['prioritized']:.0f} | {best['prioritized'] / best['uniform']:.2f} |"
+        f"| {u:.0f} | {best['prioritized']:.0f} | {best['prioritized'] / u:.2f} "
+        f"| {best['bootstrap']:.0f} | {best['bootstrap'] / u:.2f} |"
     )
     print()
     print("| prioritised buffer | µs |")

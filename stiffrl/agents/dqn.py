@@ -764,11 +764,7 @@ class DQNAgent:
         else:
             b = self.buffer.sample(cfg.batch_size, self.rng)
         dev = self.device
-        obs = torch.from_numpy(b.obs).to(dev)
-        next_obs = torch.from_numpy(b.next_obs).to(dev)
-        actions = torch.from_numpy(b.actions).to(dev)
-        rewards = torch.from_numpy(b.rewards).to(dev)
-        term = torch.from_numpy(b.terminated).to(dev)
+        obs, next_obs, actions, rewards, term = self._tensors(b)
         with torch.no_grad():
             if cfg.double:
                 best_next = self.q(next_obs).argmax(dim=1, keepdim=True)
@@ -792,6 +788,12 @@ class DQNAgent:
         self._after_step()
         return float(loss.item())
 
+    def _tensors(self, b: Batch) -> tuple[torch.Tensor, ...]:
+        """A minibatch's observations, next observations, actions, rewards and terminal flags on the
+        agent's device."""
+        arrays = (b.obs, b.next_obs, b.actions, b.rewards, b.terminated)
+        return tuple(torch.from_numpy(a).to(self.device) for a in arrays)
+
     def _after_step(self) -> None:
         """What follows every optimiser step: the average's lerp, the count, the target sync."""
         cfg = self.cfg
@@ -811,13 +813,8 @@ class DQNAgent:
         cfg = self.cfg
         b = self.buffer.sample(cfg.batch_size, self.rng)
         assert b.masks is not None  # a buffer with heads
-        dev = self.device
-        obs = torch.from_numpy(b.obs).to(dev)
-        next_obs = torch.from_numpy(b.next_obs).to(dev)
-        actions = torch.from_numpy(b.actions).to(dev)
-        rewards = torch.from_numpy(b.rewards).to(dev)
-        term = torch.from_numpy(b.terminated).to(dev)
-        masks = torch.from_numpy(np.ascontiguousarray(b.masks.T)).to(dev)  # (heads, batch)
+        obs, next_obs, actions, rewards, term = self._tensors(b)
+        masks = torch.from_numpy(np.ascontiguousarray(b.masks.T)).to(self.device)  # (heads, batch)
         heads, batch = masks.shape
         with torch.no_grad():
             if cfg.double:
