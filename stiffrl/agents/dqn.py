@@ -1124,6 +1124,17 @@ class GreedyPolicy:
         with torch.no_grad():
             return self.net(torch.as_tensor(np.asarray(obs, dtype=np.float32))).numpy()
 
+    def member(self, k: int) -> GreedyPolicy:
+        """Member ``k`` of an ensemble policy alone (``dqn.bootstrap``'s actors act with one head).
+
+        Raises:
+            ValueError: this policy has no member ``k``.
+        """
+        members = self.net.members if isinstance(self.net, QEnsemble) else None
+        if members is None or not 0 <= k < len(members):
+            raise ValueError(f"policy {self.name} has no member {k}")
+        return GreedyPolicy(members[k], name=f"{self.name}[{k}]", meta=self.meta)
+
     def act(self, obs: np.ndarray, info: dict[str, Any] | None = None) -> int:
         """argmax Q(obs, ·) (first index on ties); ``info`` is unused."""
         del info

@@ -113,20 +113,8 @@ class _Greedy:
 
             self._policy = load_policy(".actor-policy.pt", content=policy)
             self._key = key
-        if head is None:
-            return self._policy.q_values  # type: ignore[no-any-return]
-        import torch
-
-        members = getattr(self._policy.net, "members", None)
-        if members is None or not 0 <= head < len(members):
-            raise ValueError(f"actor job names head {head} of a policy without it")
-        member = members[head]
-
-        def q(obs: np.ndarray) -> np.ndarray:
-            with torch.no_grad():
-                return member(torch.as_tensor(np.asarray(obs, dtype=np.float32))).numpy()  # type: ignore[no-any-return]
-
-        return q
+        policy = self._policy if head is None else self._policy.member(head)
+        return policy.q_values  # type: ignore[no-any-return]
 
 
 def run_actor_episode(env: Any, greedy: _Greedy, job: ActorJob) -> ActorEpisode:

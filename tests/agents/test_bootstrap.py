@@ -189,6 +189,11 @@ def test_the_greedy_policy_is_the_heads_mean_q_and_actors_get_the_online_heads(t
     assert [policy.act(o) for o in obs] == [agent.act(o, greedy=True) for o in obs]
     online = load_policy("online.pt", content=policy_bytes(agent, online=True))
     assert isinstance(online.net, QEnsemble)
+    assert np.array_equal(
+        online.member(1).q_values(obs), online.net.members[1](torch.from_numpy(obs)).numpy()
+    )
+    with pytest.raises(ValueError, match="no member 3"):
+        online.member(3)
     heads = agent.q(torch.from_numpy(obs)).detach()
     for k, member in enumerate(online.net.members):
         assert torch.allclose(member(torch.from_numpy(obs)), heads[k], atol=1e-6)
