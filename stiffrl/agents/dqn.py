@@ -196,13 +196,10 @@ class BootstrappedQ(nn.Module):
     def members(self) -> list[QNetwork]:
         """The heads as separate networks (copies), in order."""
         out = []
-        with torch.no_grad():
-            for k in range(self.heads):
-                m = QNetwork(self.obs_dim, self.n_actions, self.hidden)
-                for layer, lin in enumerate(self._linears(m)):
-                    lin.weight.copy_(self.weight[layer][k].T)
-                    lin.bias.copy_(self.bias[layer][k, 0])
-                out.append(m)
+        for weights in head_weights(self.state_dict()):
+            m = QNetwork(self.obs_dim, self.n_actions, self.hidden)
+            m.load_state_dict(weights, strict=True)
+            out.append(m)
         return out
 
     def forward(self, obs: torch.Tensor) -> torch.Tensor:
@@ -216,6 +213,29 @@ class BootstrappedQ(nn.Module):
             if layer < last:
                 x = torch.relu(x)
         return x[:, 0] if single else x
+
+
+def head_weights(state: Mapping[str, torch.Tensor]) -> list[dict[str, torch.Tensor]]:
+    """A :class:`BootstrappedQ` state dict (``weight.l`` ``(heads, in, out)``, ``bias.l``
+    ``(heads, 1, out)``) as one :class:`QNetwork` state dict per head (``net.2l.weight`` ``(out, in)``,
+    ``net.2l.bias``), copies. Shapes are not checked here: loading them into a QNetwork does that.
+
+    Raises:
+        KeyError: a layer's weight without its bias.
+    """
+    layers = sorted(int(k.split(".")[1]) for k in state if k.startswith("weight."))
+    heads = int(state["weight.0"].shape[0]) if layers else 0
+    return [
+        {
+            name: t
+            for layer in layers
+            for name, t in (
+                (f"net.{2 * layer}.weight", state[f"weight.{layer}"][k].T.clone()),
+                (f"net.{2 * layer}.bias", state[f"bias.{layer}"][k, 0].clone()),
+            )
+        }
+        for k in range(heads)
+    ]
 
 
 def clip_grad_norm_per_head(params: Sequence[torch.Tensor], max_norm: float) -> None:
@@ -277,8 +297,7 @@ class ReplayBuffer:
     def __init__(self, capacity: int, obs_dim: int, heads: int = 0) -> None:
         if capacity < 1:
             raise ValueError("capacity must be ≥ 1")
-        self.heads = int(heads)
-        self.masks = np.zeros((capacity, self.heads), dtype=np.float32) if self.heads else None
+        self.masks = np.zeros((capacity, int(heads)), dtype=np.float32) if heads else None
         self.capacity = int(capacity)
         self.obs_dim = int(obs_dim)
         self.obs = np.zeros((self.capacity, self.obs_dim), dtype=np.float32)
@@ -412,7 +431,7 @@ class ReplayBuffer:
             "actions",
             "rewards",
             "terminated",
-            *(("masks",) if self.heads else ()),
+            *(("masks",) if self.masks is not None else ()),
         ):
             arr = getattr(self, name)
             arr[:] = 0
@@ -637,6 +656,7 @@ class DQNAgent:
             if boot is not None
             else None
         )
+        self._mask_p = boot.mask_probability if boot is not None else 1.0
         self._greedy_ensemble: QEnsemble | None = None
         # (average, online) parameter lists for the per-step lerp: the tensors stay the same objects
         # (load_state_dict copies into them), so the lists are built once
@@ -749,9 +769,9 @@ class DQNAgent:
     def _draw_mask(self) -> np.ndarray | None:
         """A stored transition's bootstrap mask: head k learns from it with probability
         ``mask_probability`` (``dqn.bootstrap``); None without heads."""
-        if self.mask_rng is None or self.cfg.bootstrap is None:
+        if self.mask_rng is None:
             return None
-        return (self.mask_rng.random(self.heads) < self.cfg.bootstrap.mask_probability).astype(np.float32)
+        return (self.mask_rng.random(self.heads) < self._mask_p).astype(np.float32)
 
     def learn(self) -> float:
         """One gradient step on a replay minibatch; syncs the target every ``target_sync_steps``."""
@@ -1235,20 +1255,25 @@ def _policy_of_checkpoint(path: Path, ck: Mapping[str, Any]) -> dict[str, Any]:
         boot = agent["config"].get("bootstrap")
     except (KeyError, TypeError, AttributeError):
         raise PolicyFileError(f"{path}: training checkpoint without a network configuration") from None
-    if boot is not None:  # dqn.bootstrap: the online heads as an ensemble file
+    if boot is not None:  # dqn.bootstrap: the online heads in the ensemble layout, which
+        # load_policy then checks (sizes, member count, shapes) like any ensemble file
         try:
-            sizes = [int(agent["obs_dim"]), int(agent["n_actions"]), *map(int, hidden)]
-            if not (1 <= int(boot["heads"]) <= MAX_ENSEMBLE and len(hidden) <= MAX_LAYERS) or not all(
-                1 <= w <= MAX_WIDTH for w in sizes
-            ):  # sized before anything is allocated: a checkpoint is untrusted input
-                raise ValueError("sizes")
-            heads = BootstrappedQ(sizes[0], sizes[1], sizes[2:], int(boot["heads"]))
-            heads.load_state_dict(agent["q"], strict=True)
-        except (KeyError, TypeError, ValueError, RuntimeError):
+            members = head_weights(agent["q"])
+            if len(members) != int(boot["heads"]):
+                raise ValueError("heads")
+        except (KeyError, TypeError, ValueError, AttributeError, IndexError):
             raise PolicyFileError(f"{path}: training checkpoint with inconsistent bootstrap heads") from None
-        data = _ensemble_data(QEnsemble(heads.members()), {"task_name": ck.get("task_name", "")})
-        data["meta"] = {"checkpoint_episodes": ck.get("episodes_done")}
-        return data
+        return {
+            "format": POLICY_FORMAT,
+            "version": ENSEMBLE_VERSION,
+            "obs_dim": agent.get("obs_dim"),
+            "n_actions": agent.get("n_actions"),
+            "hidden": hidden,
+            "members": members,
+            "combine": "mean_q",
+            "task_name": ck.get("task_name", ""),
+            "meta": {"checkpoint_episodes": ck.get("episodes_done")},
+        }
     return {
         "format": POLICY_FORMAT,
         "version": POLICY_VERSION,
