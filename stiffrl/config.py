@@ -809,6 +809,20 @@ class BootstrapConfig(_Model):
     mask_probability: FiniteFloat = Field(0.5, gt=0, le=1)
 
 
+class TemporalExplorationConfig(_Model):
+    """``dqn.temporal_exploration``: temporally-extended ε-greedy, "εz-greedy" (Dabney, Ostrovski &
+    Barreto 2021; not the paper's). With probability ε an exploring actor draws a uniform random
+    action *and a duration* n ~ zeta(``mu``) (P(n) ∝ n^−mu, n ≥ 1, capped at ``max_steps``) and
+    repeats the action for n agent steps before choosing again; otherwise it acts greedily. Plain
+    ε-greedy is n = 1: a random action for one 20 ms step, which never holds one stiffness long
+    enough to slide the peg millimetres away (the far corner of the hole-error grid needs K1 held
+    for ≈ 100 steps). Heavy-tailed durations explore both the short switches and the long holds.
+    """
+
+    mu: FiniteFloat = Field(2.0, gt=1, le=10)
+    max_steps: int = Field(10_000, ge=1)
+
+
 class DQNConfig(_Model):
     """DQN hyperparameters (DESIGN §5)."""
 
@@ -862,6 +876,14 @@ class DQNConfig(_Model):
         description=(
             "not the paper's: bootstrapped DQN, several Q-networks, one acting per training episode "
             "(BootstrapConfig); needs actors ≥ 2 and uniform replay; null: one network, the paper's"
+        ),
+    )
+    temporal_exploration: TemporalExplorationConfig | None = Field(
+        None,
+        description=(
+            "not the paper's: an exploring actor repeats its random action for a heavy-tailed number "
+            "of steps (εz-greedy, TemporalExplorationConfig); needs actors ≥ 2; null: ε-greedy, "
+            "one random action a step, the paper's"
         ),
     )
     eval_every_episodes: int = Field(50, ge=1)
@@ -940,6 +962,10 @@ class DQNConfig(_Model):
             raise ValueError("focus needs actors ≥ 2 (the focused draws are made per round of actors)")
         if self.bootstrap is not None and self.actors < 2:
             raise ValueError("bootstrap needs actors ≥ 2 (each actor episode is acted by one head)")
+        if self.temporal_exploration is not None and self.actors < 2:
+            raise ValueError(
+                "temporal_exploration needs actors ≥ 2 (the held random actions are the actors')"
+            )
         if self.bootstrap is not None and self.prioritized is not None:
             raise ValueError("bootstrap and prioritized together are not supported (one TD error per head)")
         return self

@@ -218,6 +218,15 @@ def test_minimal_task_validates(tmp_path: Path) -> None:
             "dqn.bootstrap.heads: Input should be greater",
         ),
         (MINIMAL + "dqn: {bootstrap: {heads: 3}}\n", "bootstrap needs actors ≥ 2"),
+        (MINIMAL + "dqn: {temporal_exploration: {}}\n", "temporal_exploration needs actors ≥ 2"),
+        (
+            MINIMAL + "dqn: {actors: 2, temporal_exploration: {mu: 1}}\n",
+            "dqn.temporal_exploration.mu: Input should be greater than 1",
+        ),
+        (
+            MINIMAL + "dqn: {actors: 2, temporal_exploration: {max_steps: 0}}\n",
+            "dqn.temporal_exploration.max_steps: Input should be greater",
+        ),
         (
             MINIMAL + "dqn: {actors: 2, bootstrap: {}, prioritized: {}}\n",
             "bootstrap and prioritized together are not supported",

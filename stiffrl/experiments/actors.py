@@ -38,6 +38,12 @@ def actor_rng(seed: int, index: int) -> np.random.Generator:
     return np.random.default_rng(np.random.SeedSequence([_ACTOR_STREAM, seed, index]))
 
 
+def hold_steps(rng: np.random.Generator, mu: float, cap: int) -> int:
+    """``dqn.temporal_exploration``: how many agent steps an exploring actor holds its random action,
+    n ~ zeta(mu) (P(n) = n^−mu / ζ(mu), n ≥ 1), at most ``cap``."""
+    return min(int(rng.zipf(mu)), cap)
+
+
 @dataclass(frozen=True)
 class ActorJob:
     """One training episode for an actor.
@@ -52,6 +58,9 @@ class ActorJob:
         hole_error_mm: the episode's hole error (``dqn.focus``), or None: the env draws it.
         head: ``dqn.bootstrap``: the member of ``policy`` (an ensemble of the heads) that acts the
             episode; None: the whole policy (argmax of its mean Q).
+        repeat: ``dqn.temporal_exploration``'s (mu, max_steps): an exploring step draws a duration
+            n ~ zeta(mu), capped at max_steps, and holds its random action for n steps; None: plain
+            ε-greedy (n = 1).
     """
 
     seed: int
@@ -62,6 +71,7 @@ class ActorJob:
     demo: bool = False
     hole_error_mm: tuple[float, float] | None = None
     head: int | None = None
+    repeat: tuple[float, int] | None = None
 
 
 @dataclass
@@ -118,8 +128,9 @@ class _Greedy:
 
 
 def run_actor_episode(env: Any, greedy: _Greedy, job: ActorJob) -> ActorEpisode:
-    """Run one training episode: uniform random with probability ε, else argmax Q of the round; a
-    demonstration (``job.demo``) is acted by the task's oracle from the env's privileged info."""
+    """Run one training episode: uniform random with probability ε (held for a drawn number of steps
+    with ``job.repeat``), else argmax Q of the round; a demonstration (``job.demo``) is acted by the
+    task's oracle from the env's privileged info."""
     steps = actor_episode_steps(env, greedy, job)
     while True:
         try:
@@ -146,11 +157,16 @@ def actor_episode_steps(env: Any, greedy: _Greedy, job: ActorJob) -> Generator[N
     actions: list[int] = []
     rewards: list[float] = []
     terminated: list[bool] = []
+    held, left = 0, 0  # job.repeat: the random action held and for how many more steps
     while True:
         if demo is not None:
             a = int(demo.act(obs, info))
+        elif left > 0:
+            a, left = held, left - 1
         elif rng.random() < job.epsilon:
             a = int(rng.integers(n_actions))
+            if job.repeat is not None:
+                held, left = a, hold_steps(rng, *job.repeat) - 1
         else:
             assert q_values is not None
             a = int(np.argmax(q_values(obs)))

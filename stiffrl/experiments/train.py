@@ -464,9 +464,16 @@ def _round_jobs(
             cfg.is_demo(start + j),
             errors[j],
             None if cfg.bootstrap is None else bootstrap_head(seed, start + j, cfg.bootstrap.heads),
+            _repeat(cfg),
         )
         for j in range(n)
     ]
+
+
+def _repeat(cfg: DQNConfig) -> tuple[float, int] | None:
+    """``dqn.temporal_exploration`` as an actor job's ``repeat``."""
+    t = cfg.temporal_exploration
+    return None if t is None else (float(t.mu), int(t.max_steps))
 
 
 def _focus_errors(run: _Run, seed: int, start: int, n: int) -> list[tuple[float, float] | None]:
