@@ -7,5 +7,5 @@ extends: average.yaml
 name: peg-temporal
 dqn:
   temporal_exploration:
-    mu: 2.0                         # assumption: Dabney et al.'s default exponent; P(n ≥ 100) ≈ 0.6 % a draw, ≈ 30 % of the ε = 1 episodes hold one action ≥ 100 steps
+    mu: 2.0                         # assumption: Dabney et al.'s default exponent; P(n ≥ 100) ≈ 0.6 % a draw; 19 % of the 200-step episodes at ε = 1 hold one action for 100 steps or more (simulated)
     max_steps: 10000                # assumption: their cap; an episode here is 200 agent steps, so in effect uncapped
