@@ -1255,32 +1255,22 @@ def _policy_of_checkpoint(path: Path, ck: Mapping[str, Any]) -> dict[str, Any]:
         boot = agent["config"].get("bootstrap")
     except (KeyError, TypeError, AttributeError):
         raise PolicyFileError(f"{path}: training checkpoint without a network configuration") from None
-    if boot is not None:  # dqn.bootstrap: the online heads in the ensemble layout, which
-        # load_policy then checks (sizes, member count, shapes) like any ensemble file
-        try:
-            members = head_weights(agent["q"])
-            if len(members) != int(boot["heads"]):
-                raise ValueError("heads")
-        except (KeyError, TypeError, ValueError, AttributeError, IndexError):
-            raise PolicyFileError(f"{path}: training checkpoint with inconsistent bootstrap heads") from None
-        return {
-            "format": POLICY_FORMAT,
-            "version": ENSEMBLE_VERSION,
-            "obs_dim": agent.get("obs_dim"),
-            "n_actions": agent.get("n_actions"),
-            "hidden": hidden,
-            "members": members,
-            "combine": "mean_q",
-            "task_name": ck.get("task_name", ""),
-            "meta": {"checkpoint_episodes": ck.get("episodes_done")},
-        }
-    return {
+    common = {
         "format": POLICY_FORMAT,
-        "version": POLICY_VERSION,
         "obs_dim": agent.get("obs_dim"),
         "n_actions": agent.get("n_actions"),
         "hidden": hidden,
-        "weights": agent.get("q"),
         "task_name": ck.get("task_name", ""),
         "meta": {"checkpoint_episodes": ck.get("episodes_done")},
     }
+    if boot is None:
+        return {**common, "version": POLICY_VERSION, "weights": agent.get("q")}
+    # dqn.bootstrap: the online heads in the ensemble layout, which load_policy then checks (sizes,
+    # member count, shapes) like any ensemble file
+    try:
+        members = head_weights(agent["q"])
+        if len(members) != int(boot["heads"]):
+            raise ValueError("heads")
+    except (KeyError, TypeError, ValueError, AttributeError, IndexError):
+        raise PolicyFileError(f"{path}: training checkpoint with inconsistent bootstrap heads") from None
+    return {**common, "version": ENSEMBLE_VERSION, "members": members, "combine": "mean_q"}

@@ -454,6 +454,7 @@ def _round_jobs(
     n, ahead = _round_size(run, start), start - (run.done if learnt is None else learnt)
     eps = epsilons(agent.epsilon, cfg.epsilon_decay, cfg.epsilon_min, ahead + n)[ahead:]
     errors = _focus_errors(run, seed, start, n)
+    repeat = _repeat(cfg)
     return [
         ActorJob(
             seed,
@@ -464,7 +465,7 @@ def _round_jobs(
             cfg.is_demo(start + j),
             errors[j],
             None if cfg.bootstrap is None else bootstrap_head(seed, start + j, cfg.bootstrap.heads),
-            _repeat(cfg),
+            repeat,
         )
         for j in range(n)
     ]
