@@ -61,19 +61,20 @@ def _sha(b: bytes) -> str:
     return hashlib.sha256(b).hexdigest()
 
 
+def _train_both_ways(cfg: Any, evals: int, tmp_path: Path) -> None:
+    """Train the corridor with ``cfg`` (seed 11) into ``tmp_path``/a with the default collector and
+    into ``tmp_path``/b with fresh envs run last to first (the learner's steps interleaved): the
+    same run, and with ``dqn.pipeline`` the same actor weights in the checkpoints."""
+    a, b = tmp_path / "a", tmp_path / "b"
+    train(Corridor, "corridor", cfg, 11, evals, a, record_steps=True)
+    train(Corridor, "corridor", cfg, 11, evals, b, record_steps=True, collector=_fresh_envs_reversed)
+    _assert_same_run(a, b)
+    if cfg.pipeline:
+        _assert_same_actor_weights(a, b)
+
+
 def test_a_run_with_actors_is_the_same_whoever_collects(tmp_path: Path) -> None:
-    train(Corridor, "corridor", ACTORS3, 11, 2, tmp_path / "a", record_steps=True)
-    train(
-        Corridor,
-        "corridor",
-        ACTORS3,
-        11,
-        2,
-        tmp_path / "b",
-        record_steps=True,
-        collector=_fresh_envs_reversed,
-    )
-    _assert_same_run(tmp_path / "a", tmp_path / "b")
+    _train_both_ways(ACTORS3, 2, tmp_path)
     # and it is another run than the classic loop's (the actors act with the round's weights)
     train(Corridor, "corridor", TINY.model_copy(update={"eval_every_episodes": 4}), 11, 2, tmp_path / "c")
     ea, ec = (read_trainlog(tmp_path / d / "train.h5").episodes() for d in "ac")
@@ -172,12 +173,7 @@ def _assert_same_actor_weights(d1: Path, d2: Path) -> None:
 def test_a_pipelined_run_is_the_same_whoever_collects(tmp_path: Path) -> None:
     """dqn.pipeline: the learner's steps run before, between or after the episodes of the next
     round, depending on the collector; the run does not change."""
-    train(Corridor, "corridor", PIPE3, 11, 2, tmp_path / "a", record_steps=True)
-    train(
-        Corridor, "corridor", PIPE3, 11, 2, tmp_path / "b", record_steps=True, collector=_fresh_envs_reversed
-    )
-    _assert_same_run(tmp_path / "a", tmp_path / "b")
-    _assert_same_actor_weights(tmp_path / "a", tmp_path / "b")
+    _train_both_ways(PIPE3, 2, tmp_path)
     # and it is another run than the rounds' without the pipeline (the weights are one round staler)
     train(Corridor, "corridor", ACTORS3, 11, 2, tmp_path / "c", record_steps=True)
     sa, sc = (read_trainlog(tmp_path / d / "train.h5").steps() for d in "ac")
@@ -424,12 +420,7 @@ def test_a_bootstrapped_run_is_the_same_whoever_collects_and_each_episode_is_one
 ) -> None:
     """dqn.bootstrap: each actor episode is acted by the head drawn for it; the run does not depend
     on the collector; the greedy evaluations and best.pt are the heads' mean Q."""
-    train(Corridor, "corridor", BOOT3, 11, 9, tmp_path / "a", record_steps=True)
-    train(
-        Corridor, "corridor", BOOT3, 11, 9, tmp_path / "b", record_steps=True, collector=_fresh_envs_reversed
-    )
-    _assert_same_run(tmp_path / "a", tmp_path / "b")
-    _assert_same_actor_weights(tmp_path / "a", tmp_path / "b")
+    _train_both_ways(BOOT3, 9, tmp_path)
     ep = read_trainlog(tmp_path / "a" / "train.h5").episodes()
     assert len(set(ep["head"].tolist())) > 1 and set(ep["head"].tolist()) <= {0.0, 1.0, 2.0}
     best = load_policy(tmp_path / "a" / "best.pt")

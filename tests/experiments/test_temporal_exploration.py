@@ -10,8 +10,8 @@ import gymnasium as gym
 import numpy as np
 import pytest
 from gymnasium import spaces
-from test_actors import PIPE3, _assert_same_actor_weights, _fresh_envs_reversed
-from test_train import TOY, Corridor, _assert_same_run
+from test_actors import PIPE3, _train_both_ways
+from test_train import TOY, Corridor
 
 from stiffrl.config import TemporalExplorationConfig
 from stiffrl.experiments.actors import ActorJob, _Greedy, actor_rng, hold_steps, run_actor_episode
@@ -99,19 +99,7 @@ def test_the_hold_draws_from_the_episodes_own_stream() -> None:
 
 
 def test_a_temporally_exploring_run_is_the_same_whoever_collects(tmp_path: Path) -> None:
-    train(Corridor, "corridor", TEMPORAL3, 11, 5, tmp_path / "a", record_steps=True)
-    train(
-        Corridor,
-        "corridor",
-        TEMPORAL3,
-        11,
-        5,
-        tmp_path / "b",
-        record_steps=True,
-        collector=_fresh_envs_reversed,
-    )
-    _assert_same_run(tmp_path / "a", tmp_path / "b")
-    _assert_same_actor_weights(tmp_path / "a", tmp_path / "b")
+    _train_both_ways(TEMPORAL3, 5, tmp_path)
     # and it is another run than ε-greedy's (the same seeds, the held actions)
     train(Corridor, "corridor", PIPE3, 11, 5, tmp_path / "c")
     ea, ec = (read_trainlog(tmp_path / d / "train.h5").episodes() for d in "ac")
