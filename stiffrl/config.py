@@ -645,12 +645,16 @@ class InitialConfig(_Model):
     ``hole_jitter_mm: J`` (the legacy key) is read as ``hole_error: {distribution: square,
     half_width_mm: J}``; where a file and the file it extends give both, ``hole_jitter_mm`` wins (it
     can only come from a file written before ``hole_error`` existed). ``tilt_deg`` is one angle, or
-    ``[lo, hi]``: uniform in that range per episode.
+    ``[lo, hi]``: uniform in that range per episode. ``tilt_upright_probability`` (not the paper's;
+    default None: the range alone): with this probability an episode's part is held upright (0°)
+    instead, so a range that starts at 0° also trains the upright grasp as often as asked (a uniform
+    range holds exactly 0° with probability zero). It needs a range containing 0°.
     """
 
     offset: OffsetDistribution = OffsetDistribution()
     hole_error: HoleErrorDistribution = HoleErrorDistribution(distribution="square", half_width_mm=0.5)
     tilt_deg: FiniteFloat | tuple[FiniteFloat, FiniteFloat] = 0.0
+    tilt_upright_probability: FiniteFloat | None = Field(None, gt=0, lt=1)
 
     @model_validator(mode="before")
     @classmethod
@@ -668,10 +672,26 @@ class InitialConfig(_Model):
             raise ValueError(f"tilt_deg range [{v[0]}, {v[1]}]: the first must not exceed the second")
         return v
 
+    @model_validator(mode="after")
+    def _upright_needs_a_range(self) -> InitialConfig:
+        if self.tilt_upright_probability is not None:
+            t = self.tilt_deg
+            if not isinstance(t, tuple) or not t[0] <= 0.0 <= t[1]:
+                given = list(t) if isinstance(t, tuple) else t
+                raise ValueError(
+                    f"tilt_upright_probability needs tilt_deg a range [lo, hi] containing 0°, not {given}"
+                )
+        return self
+
     def draw_tilt(self, rng: np.random.Generator) -> float:
-        """This episode's tilt (deg): the fixed angle (no draw) or uniform over the range."""
+        """This episode's tilt (deg): the fixed angle (no draw) or uniform over the range; with
+        ``tilt_upright_probability`` p, first one uniform draw u: 0° if u < p, else the range's draw
+        (without p nothing more is drawn, so every earlier task's streams stay as they were)."""
         if isinstance(self.tilt_deg, tuple):
             lo, hi = self.tilt_deg
+            p = self.tilt_upright_probability
+            if p is not None and rng.uniform() < p:
+                return 0.0
             return float(rng.uniform(lo, hi))
         return float(self.tilt_deg)
 

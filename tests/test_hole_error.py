@@ -71,6 +71,10 @@ def test_a_disc_error_stays_in_its_disc_and_fills_it() -> None:
         ({"hole_error": {"distribution": "ring", "radius_mm": 1.0}}, "initial.hole_error.distribution"),
         ({"hole_error": {"distribution": "square", "half_width_mm": -1.0}}, "half_width_mm"),
         ({"tilt_deg": [2.0, 0.0]}, "must not exceed"),
+        ({"tilt_deg": 2.0, "tilt_upright_probability": 0.3}, "containing 0°"),
+        ({"tilt_deg": [0.5, 2.0], "tilt_upright_probability": 0.3}, "containing 0°"),
+        ({"tilt_upright_probability": 1.0}, "initial.tilt_upright_probability"),
+        ({"tilt_upright_probability": 0.0}, "initial.tilt_upright_probability"),
     ],
 )
 def test_bad_initial_sections_name_the_field(tmp_path: Path, initial: dict, needle: str) -> None:
@@ -101,6 +105,26 @@ def test_the_default_task_round_trips_and_draws_tilts_in_its_range() -> None:
     tilts = [init.draw_tilt(rng) for _ in range(200)]
     assert min(tilts) >= init.tilt_deg[0] and max(tilts) <= init.tilt_deg[1]
     assert np.ptp(tilts) > 1.5
+
+
+def test_an_upright_share_holds_that_fraction_at_zero_and_draws_the_rest_from_the_range() -> None:
+    init = InitialConfig.model_validate({"tilt_deg": [0.0, 2.0], "tilt_upright_probability": 0.3})
+    rng = np.random.default_rng(3)
+    tilts = np.array([init.draw_tilt(rng) for _ in range(4000)])
+    upright = tilts == 0.0
+    assert abs(upright.mean() - 0.3) < 0.025
+    rest = tilts[~upright]
+    assert rest.min() > 0.0 and rest.max() <= 2.0
+    assert abs(np.mean(rest < 1.0) - 0.5) < 0.03  # the rest uniform over the range
+    # each draw is u, then the range's uniform only when u ≥ p: replayed by hand
+    a, b = np.random.default_rng(9), np.random.default_rng(9)
+    for _ in range(50):
+        u = b.uniform()
+        assert init.draw_tilt(a) == (0.0 if u < 0.3 else b.uniform(0.0, 2.0))
+    # without it the range's draw is the only one: every earlier task's stream is as it was
+    plain = InitialConfig.model_validate({"tilt_deg": [0.0, 2.0]})
+    a, b = np.random.default_rng(9), np.random.default_rng(9)
+    assert [plain.draw_tilt(a) for _ in range(20)] == [b.uniform(0.0, 2.0) for _ in range(20)]
 
 
 # ---------------------------------------------------------------------------------------- env
