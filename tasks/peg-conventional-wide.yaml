@@ -23,6 +23,8 @@ oracle:
     captured: hold
 
 dqn:
+  bootstrap: null                   # one network, as where this file's results were measured (tasks/peg.yaml learns five bootstrapped heads since session 20)
+  temporal_exploration: null        # ε-greedy, as where this file's results were measured (tasks/peg.yaml holds its random actions since session 20)
   average_tau: null                 # the online network is the greedy policy, as where this file's results were measured (tasks/peg.yaml averages since session 15)
   actors: 1                         # assumption: the classic loop, where this baseline was measured (peg.yaml learns from pipelined rounds of 4 since session 10)
   pipeline: false
@@ -30,3 +32,7 @@ dqn:
 
 deploy:
   safe_action: hold                 # assumption: the watchdog holds the reference (actions here are moves, not matrices)
+initial:
+  tilt_upright_probability: null    # the tilt range alone, as where this file's results were measured (tasks/peg.yaml holds 30 % of its episodes upright since session 20)
+termination:
+  max_steps: 200                    # assumption: 4 s, where this file's results were measured (tasks/peg.yaml: 6 s since session 20)

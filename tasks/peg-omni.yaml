@@ -33,6 +33,7 @@ stiffness:
   actions: [K1, K2, K3, K4, K1+x+y, K1-x+y, K1-x-y, K2-x, K3+y]
 
 initial:
+  tilt_upright_probability: null    # the tilt range alone, as where this file's results were measured (tasks/peg.yaml holds 30 % of its episodes upright since session 20)
   offset:
     kind: fixed
     center_mm: [0.0, 0.0]           # assumption: start straight over the believed hole (no deliberate offset: the paper's precondition 2 dropped)
@@ -43,6 +44,8 @@ initial:
   # tilt_deg: [0, 2] from peg.yaml (one policy for 0° and 2°)
 
 dqn:
+  bootstrap: null                   # one network, as where this file's results were measured (tasks/peg.yaml learns five bootstrapped heads since session 20)
+  temporal_exploration: null        # ε-greedy, as where this file's results were measured (tasks/peg.yaml holds its random actions since session 20)
   average_tau: null                 # the online network is the greedy policy, as where this file's results were measured (tasks/peg.yaml averages since session 15)
   actors: 1                         # assumption: the classic loop, where this variant was measured (peg.yaml learns from pipelined rounds of 4 since session 10)
   pipeline: false

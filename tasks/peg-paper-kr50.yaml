@@ -11,6 +11,7 @@ trajectory:
   descent_speed_mm_s: 5.0           # assumption: faster approaches kicked the peg sideways (DESIGN §3)
   travel_below_surface_mm: 12.0     # assumption: the reference stops 12 mm below the surface
 initial:
+  tilt_upright_probability: null    # its tilt is fixed below (tasks/peg.yaml holds 30 % of its range's episodes upright since session 20)
   hole_error:
     distribution: square            # assumption: true hole = nominal + uniform ±0.5 mm per axis
     half_width_mm: 0.5
@@ -18,6 +19,8 @@ initial:
 termination:
   max_steps: 200                    # assumption: 4 s (see peg.yaml's history, DESIGN §3)
 dqn:
+  bootstrap: null                   # one network, as where this file's results were measured (tasks/peg.yaml learns five bootstrapped heads since session 20)
+  temporal_exploration: null        # ε-greedy, as where this file's results were measured (tasks/peg.yaml holds its random actions since session 20)
   average_tau: null                 # the online network is the greedy policy, as where this file's results were measured (tasks/peg.yaml averages since session 15)
   actors: 1                         # assumption: the classic loop (the learner acts at every step), where this task's results and those of every task extending it (gear, smoke, conventional, ...) were measured; peg.yaml learns from pipelined rounds of 4 since session 10
   pipeline: false

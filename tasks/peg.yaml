@@ -2,7 +2,7 @@
 # Every value the paper does not give is marked "# assumption"; DESIGN.md §3/§5 says where it came from.
 # Units follow the key names (_mm, _um, _ms, _deg ...); unsuffixed values are SI.
 name: peg
-description: Peg-in-hole, 20 µm clearance, start at (-3, +3) mm from the believed hole, hole error up to ±3.5 mm, tilt 0-2°, K1-K4.
+description: Peg-in-hole, 20 µm clearance, start at (-3, +3) mm from the believed hole, hole error up to ±3.5 mm, tilt 0-2° (30 % upright), 6 s episodes, K1-K4.
 seed: 0
 
 geometry:
@@ -102,6 +102,7 @@ initial:
     distribution: square            # assumption: uniform over the square
     half_width_mm: 3.5              # assumption: the paper evaluates errors up to ±3 mm on both axes; training reaches 0.5 mm beyond so the grid's edge cells are not the distribution's edge
   tilt_deg: [0.0, 2.0]              # assumption: uniform 0–2° per episode, so one policy serves the paper's 0° and 2° experiments
+  tilt_upright_probability: 0.3     # assumption (since session 20): 30 % of the episodes upright (0°), the rest uniform 0–2°. A real cell's grasp is upright most often, and a uniform range holds the part exactly upright in no episode: the learner's weakest tilt was exactly 0°, where the flat tip face on the top face tells the least (quick grids 88.4 / 93.9 / 94.6 / 99.3 % at 0 / 0.5 / 1 / 2°, session 19's seed 3). 0.3 is a first guess, not tuned
 
 state:
   xy_scale_m: 0.005                 # assumption: p_x, p_y divided by 5 mm (the paper feeds metres)
@@ -115,7 +116,7 @@ reward:
   step_cost: -0.005                 # assumption: stalling is not free: a greedy policy that waits in K4 pays per 20 ms step (the paper's reward has no such term; with 0 the greedy checkpoints swung between 0/10 and 8/10)
 
 termination:
-  max_steps: 200                    # assumption: 4 s. With the paper's 500 steps and γ = 0.99 a greedy policy learned to stall (DESIGN §3, sixth round). At 10 mm/s the oracle's slowest corner of the ±3 mm grid took 2.1 s; with 3 s (150, the default of sessions 6-8, kept in benchmarks/peg/steps150.yaml) the learned policies timed out on the block's top face in the grid's edge cells; trained with 4 s, seeds 1/2/3 had 40/32/35 (0°) and 39/37/34 (2°) of the 49 grid cells at >= 95 %, against 32/10/28 and 36/36/30 with 3 s (docs/peg-evaluation.md); random switching still succeeds often enough to learn from
+  max_steps: 300                    # assumption: 6 s (since session 20; 4 s, 200, in sessions 9-19, kept by benchmarks/peg/average.yaml and the files measured then; the paper's K = 500 steps is 10 s). The grid's last misses were timeouts on the block's top face, the true hole 7-8.5 mm from the start: with the learner below, three seeds' quick grids (3 episodes a cell) insert 95.2-99.3 % at both tilts with 6 s against 76.2-99.3 % with 4 s (docs/peg-evaluation.md, session 20). With the paper's 500 steps and γ = 0.99 a greedy policy learned to stall (DESIGN §3, sixth round): the step cost and γ 0.995 keep a stall costly here. With 3 s (150, sessions 6-8, benchmarks/peg/steps150.yaml) the learned policies timed out on the top face in the grid's edge cells, and 4 s gained every seed cells (session 9)
   success_depth_mm: 10.0            # assumption
   success_lateral_mm: 1.0           # assumption: and the tip within 1 mm of the true hole axis (inside the hole)
   force_limit_N: 50.0               # assumption: damage limit
@@ -149,6 +150,13 @@ dqn:                                # assumption: all of it (DESIGN §5 starting
   actors: 4                         # assumption: episodes per round of actors (train --workers spreads a round over processes; the run is the same for any number); 1 = the classic loop (benchmarks/peg/actors1.yaml), the learner acts at every step
   pipeline: true                    # assumption: round r+1 is collected with the weights from before round r was learnt, while the learner learns round r, so no core waits for the learner (docs/actors.md). With γ 0.99, seeds 1/2/3, 500 episodes, --workers 2: 627/530/561 s, first greedy evaluation >= 90 % after episode -/225/200 (4.6/4.4 min), plateau (mean of the evaluations after episode 250) 0.63/0.83/0.89; actors: 1: -/-/250 and 0.79/0.64/0.91 in 940-1900 s (docs/results.md)
   average_tau: 0.001                # assumption: not the paper's: the greedy policy (evaluations, best.pt) is the Polyak average of the online network over ≈ 1000 gradient steps; the training episodes are unchanged (checked step for step on seeds 1-3). Over those seeds the greedy evaluations after episode 250 averaged 0.84/0.81/0.89 against 0.81/0.74/0.85 with the online network, and every seed reached 90 % (docs/results.md, session 15); null: the online network
+  bootstrap:                        # assumption: not the paper's (since session 20): bootstrapped DQN, five Q-networks learnt side by side, one acting each training episode, greedy = their mean Q (docs/actors.md). The far corner of the hole-error grid needs K1 held ~105 agent steps before the contact tells anything; one consistent head per episode explores that where ε dithering does not
+    heads: 5                        # assumption: Osband et al. used 10; 5 costs ≈ 1.4× a gradient step here
+    mask_probability: 1.0           # assumption: every head learns from every transition (with 0.5 each learnt from half the data and learning slowed; docs/peg-evaluation.md, session 18)
+  temporal_exploration:             # assumption: not the paper's (since session 20): an exploring step holds its random stiffness for n ~ zeta(mu) agent steps (εz-greedy). With the heads: quick grids 93.7 % over both tilts and five seeds against 84.3 % for the learner before (heads alone 89.4 %, held actions alone 85.6 %); docs/peg-evaluation.md, sessions 19-20
+    mu: 2.0                         # assumption: Dabney et al.'s μ = 2: 61 % of the holds one step, 6 % ten or more
+    max_steps: 10000                # assumption: no cap in practice (an episode is at most 300 steps)
+  keep_snapshots: true              # every evaluated greedy network kept (snapshots/), for `stiffrl ensemble RUN --top 5` and benchmarks/reselect.py
 
 oracle:                             # assumption: the privileged baseline's thresholds (DESIGN §3 prototype values)
   align_mm: 0.3

@@ -36,16 +36,37 @@ def test_the_default_peg_task_has_a_soft_rotational_block_and_the_paper_translat
     np.testing.assert_allclose(np.diag(ks["K4"].base), [300, 300, 800, 0.75, 0.75, 0.75])
     assert t.initial.hole_error.distribution == "square" and t.initial.hole_error.half_width_mm == 3.5
     assert t.initial.tilt_deg == (0.0, 2.0)
-    assert t.termination.max_steps == 200  # 4 s since session 9
+    assert t.termination.max_steps == 300  # 6 s since session 20 (4 s in sessions 9-19)
+    assert t.initial.tilt_upright_probability == 0.3  # 30 % of the episodes upright since session 20
 
 
 def test_the_3s_variant_is_the_default_but_for_its_episode_length() -> None:
     """benchmarks/peg/steps150.yaml reproduces the 3 s default the session-6 policies were trained on."""
     default = load_task(TASKS / "peg.yaml").model_dump(mode="json")
     old = load_task(TASKS.parent / "benchmarks" / "peg" / "steps150.yaml").model_dump(mode="json")
-    assert old["termination"].pop("max_steps") == 150 and default["termination"].pop("max_steps") == 200
+    assert old["termination"].pop("max_steps") == 150 and default["termination"].pop("max_steps") == 300
+    # the tilt range alone (the default holds 30 % of its episodes upright since session 20)
+    assert (
+        old["initial"].pop("tilt_upright_probability"),
+        default["initial"].pop("tilt_upright_probability"),
+    ) == (
+        None,
+        0.3,
+    )
+    old.pop("description"), default.pop("description")
     # its policies were the online network's (the default averages since session 15)
     assert (old["dqn"].pop("average_tau"), default["dqn"].pop("average_tau")) == (None, 0.001)
+    # one network and ε-greedy (the default learns bootstrapped heads with held random actions since
+    # session 20, and keeps its snapshots)
+    assert (old["dqn"].pop("bootstrap"), default["dqn"].pop("bootstrap")) == (
+        None,
+        {"heads": 5, "mask_probability": 1.0},
+    )
+    assert (old["dqn"].pop("temporal_exploration"), default["dqn"].pop("temporal_exploration")) == (
+        None,
+        {"mu": 2.0, "max_steps": 10000},
+    )
+    assert old["dqn"].pop("keep_snapshots") is default["dqn"].pop("keep_snapshots") is True  # files only
     # and the classic DQN loop with γ 0.99, the default's learner until session 10
     assert (old["dqn"].pop("actors"), old["dqn"].pop("pipeline"), old["dqn"].pop("gamma")) == (1, False, 0.99)
     assert (default["dqn"].pop("actors"), default["dqn"].pop("pipeline"), default["dqn"].pop("gamma")) == (
@@ -68,17 +89,38 @@ def test_the_default_learns_from_pipelined_rounds_and_the_old_loop_stays_reprodu
     classic = load_task(bench / "actors1.yaml").model_dump(mode="json")
     snap = load_task(bench / "snapshots.yaml").model_dump(mode="json")
     average = load_task(bench / "average.yaml").model_dump(mode="json")
-    for t in (default, gamma, pipe, classic, snap, average):
+    heads = load_task(bench / "temporal-bootstrap.yaml").model_dump(mode="json")
+    chosen = load_task(bench / "temporal-bootstrap-upright-6s.yaml").model_dump(mode="json")
+    for t in (default, gamma, pipe, classic, snap, average, heads, chosen):
         t.pop("name")
-    # session 15 measured the Polyak-averaged greedy policy as average.yaml (with snapshots), now the
-    # default; the files measured before it keep the online network
-    assert {**average, "dqn": {**average["dqn"], "keep_snapshots": False}} == default
+        t.pop("description")
+    # session 20 measured the default (since session 20) as temporal-bootstrap-upright-6s.yaml
+    assert chosen == default
+    # the files measured before it: 4 s episodes, the tilt range alone
+    for t in (gamma, pipe, classic, snap, average, heads):
+        assert (
+            t["termination"].pop("max_steps") == 200 and t["initial"].pop("tilt_upright_probability") is None
+        )
+    assert default["termination"].pop("max_steps") == 300
+    assert default["initial"].pop("tilt_upright_probability") == 0.3
+    # session 19 measured the bootstrapped heads with held random actions as temporal-bootstrap.yaml
+    assert heads == default
+    # the files measured before them keep one network and ε-greedy
+    for t in (gamma, pipe, classic, snap, average):
+        assert t["dqn"].pop("bootstrap") is None and t["dqn"].pop("temporal_exploration") is None
+    assert default["dqn"].pop("bootstrap") == {"heads": 5, "mask_probability": 1.0}
+    assert default["dqn"].pop("temporal_exploration") == {"mu": 2.0, "max_steps": 10000}
+    # session 15 measured the Polyak-averaged greedy policy as average.yaml (with snapshots); the
+    # files measured before it keep the online network (snapshots change no result: files only)
+    assert default["dqn"].pop("keep_snapshots") is True
+    for t in (gamma, pipe, classic, snap, average):
+        t["dqn"].pop("keep_snapshots")
+    assert average == default
     for t in (gamma, pipe, classic, snap):
         assert t["dqn"].pop("average_tau") is None
     assert default["dqn"].pop("average_tau") == 0.001
     assert gamma == default
-    assert (snap["dqn"]["keep_snapshots"], default["dqn"]["keep_snapshots"]) == (True, False)
-    assert {**snap, "dqn": {**snap["dqn"], "keep_snapshots": False}} == default
+    assert snap == default
     assert (pipe["dqn"].pop("gamma"), default["dqn"].pop("gamma")) == (0.99, 0.995)
     assert pipe == default
     assert (classic["dqn"].pop("actors"), classic["dqn"].pop("pipeline"), classic["dqn"].pop("gamma")) == (
@@ -91,6 +133,9 @@ def test_the_default_learns_from_pipelined_rounds_and_the_old_loop_stays_reprodu
     for name in ("peg-paper-kr50", "gear", "peg-smoke", "peg-omni", "peg-conventional-wide"):
         dqn = load_task(TASKS / f"{name}.yaml").dqn
         assert (dqn.actors, dqn.pipeline, dqn.gamma, dqn.average_tau) == (1, False, 0.99, None), name
+        assert (dqn.bootstrap, dqn.temporal_exploration) == (None, None), name
+        t = load_task(TASKS / f"{name}.yaml")
+        assert t.initial.tilt_upright_probability is None and t.termination.max_steps < 300, name
 
 
 def test_the_faithful_task_is_the_zone_file_where_it_was_measured() -> None:
