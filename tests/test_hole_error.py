@@ -16,6 +16,7 @@ from stiffrl.cli import app
 from stiffrl.config import HoleErrorDistribution, InitialConfig, TaskError, load_task, task_from_yaml_text
 from stiffrl.envs.insertion import InsertionEnv
 from stiffrl.experiments import evaluate as ev
+from stiffrl.experiments.train import _episode_columns
 from stiffrl.io.results import read_sweep
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -149,6 +150,24 @@ def test_the_hole_error_moves_the_true_hole_and_not_the_observation() -> None:
         np.testing.assert_allclose(tip[:2], (-3e-3, 3e-3), atol=5e-6)
     finally:
         env.close()
+
+
+def test_the_info_and_the_training_log_report_the_episodes_tilt(tmp_path: Path) -> None:
+    f = tmp_path / "t.yaml"
+    upright = {"tilt_deg": [0.0, 2.0], "tilt_upright_probability": 0.5}
+    f.write_text(yaml.safe_dump({"extends": str(TASKS / "peg.yaml"), "initial": upright}))
+    env = InsertionEnv(f, diagnostics=False)
+    try:
+        _, info = env.reset(seed=3, options={"tilt_deg": 1.25})
+        assert info["tilt_deg"] == pytest.approx(1.25, abs=1e-12)
+        assert _episode_columns(info)["tilt_deg"] == info["tilt_deg"]  # train.h5's column
+        tilts = [env.reset(seed=s)[1]["tilt_deg"] for s in range(8)]
+    finally:
+        env.close()
+    # drawn: exactly upright, or from the range (where 0° itself has probability zero)
+    assert all(t == 0.0 or 0.0 < t <= 2.0 for t in tilts), tilts
+    assert 0.0 in tilts and any(t > 0.0 for t in tilts), tilts
+    assert math.isnan(_episode_columns({})["tilt_deg"])  # an env that does not say
 
 
 def test_without_an_option_the_error_comes_from_the_tasks_distribution() -> None:

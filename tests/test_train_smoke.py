@@ -47,6 +47,7 @@ def test_smoke_training_run_is_real_and_deterministic(tmp_path: Path) -> None:
     assert np.array_equal(reached == 4, ok)
     assert np.all(eps["final_depth_mm"][ok] >= 10.0)  # peg-smoke's success depth
     assert np.all(eps["final_lateral_mm"][ok] < 1.0)
+    assert np.all(eps["tilt_deg"] == 0.0)  # peg-smoke's fixed 0°
     assert len(log.evals()["episode"]) >= 2  # every 2 episodes
     policy = load_policy(a / "best.pt", expect_obs_dim=8, expect_n_actions=4)
     assert policy.act(np.zeros(8, dtype=np.float32), {}) in range(4)

@@ -68,8 +68,9 @@ class InsertionEnv(gym.Env[np.ndarray, np.int64]):
     point), ``max_penetration_geometric_m`` (the poses' overlap where the reported depth peaked, or
     at every tick with the task's ``diagnostics.penetration_check: every_tick``; these
     three need ``diagnostics``, on unless training), ``failure_reason``,
-    ``success``, and the privileged ground truth ``part_tip_rel_hole_m`` (3,) and ``hole_error_m``
-    (2,) for oracles and analysis — not part of the observation. Gear tasks add ``t_align_end``
+    ``success``, ``tilt_deg`` (the episode's initial tilt), and the privileged ground truth
+    ``part_tip_rel_hole_m`` (3,) and ``hole_error_m`` (2,) for oracles and analysis — not part of the
+    observation. Gear tasks add ``t_align_end``
     (seated and meshed), ``execution_time_s`` and ``mesh_error_deg`` (the drawn phase, privileged):
     their phases are search → insertion (the bore over the shaft down to the tooth face,
     ``t_insert_end``) → alignment (teeth meshed, gear seated).
@@ -225,6 +226,8 @@ class InsertionEnv(gym.Env[np.ndarray, np.int64]):
             "success": s.success,
             "steps": ep.steps if hasattr(ep, "steps") else 0,
         }
+        if hasattr(ep, "options"):  # the episode's initial tilt (drawn, or the reset option)
+            info["tilt_deg"] = math.degrees(ep.options.tilt_rad)
         if ep.insert_depth_m is not None:  # gear tasks: the alignment phase
             info["t_align_end"] = s.t_align_end
             info["execution_time_s"] = s.execution_time_s

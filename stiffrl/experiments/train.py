@@ -1000,6 +1000,7 @@ def _episode_columns(info: dict[str, Any]) -> dict[str, Any]:
     success. ``final_depth_mm``: the part's tip below the true hole's (shaft's) top at the end;
     ``final_lateral_mm``: its distance from the true axis; ``hole_error_x_mm``, ``hole_error_y_mm``:
     the episode's hole error (true − believed hole; what ``dqn.focus`` counts failures by);
+    ``tilt_deg``: the part's initial tilt (since session 20; NaN where the env does not report it);
     ``mesh_error_deg`` (gear tasks): the yaw left to the nearest meshing yaw.
     """
     nan = float("nan")
@@ -1021,6 +1022,7 @@ def _episode_columns(info: dict[str, Any]) -> dict[str, Any]:
     err = info.get("hole_error_m")
     cols[ERROR_COLUMNS[0]] = nan if err is None else 1e3 * float(err[0])
     cols[ERROR_COLUMNS[1]] = nan if err is None else 1e3 * float(err[1])
+    cols["tilt_deg"] = float(info.get("tilt_deg", nan))
     if "mesh_error_deg" in info:
         m = info["mesh_error_deg"]
         cols["mesh_error_deg"] = nan if m is None else float(m)
