@@ -131,10 +131,10 @@ def test_the_default_learns_from_pipelined_rounds_and_the_old_loop_stays_reprodu
     assert (default["dqn"].pop("actors"), default["dqn"].pop("pipeline")) == (4, True)
     assert classic == default
     for name in ("peg-paper-kr50", "gear", "peg-smoke", "peg-omni", "peg-conventional-wide"):
-        dqn = load_task(TASKS / f"{name}.yaml").dqn
+        t = load_task(TASKS / f"{name}.yaml")
+        dqn = t.dqn
         assert (dqn.actors, dqn.pipeline, dqn.gamma, dqn.average_tau) == (1, False, 0.99, None), name
         assert (dqn.bootstrap, dqn.temporal_exploration) == (None, None), name
-        t = load_task(TASKS / f"{name}.yaml")
         assert t.initial.tilt_upright_probability is None and t.termination.max_steps < 300, name
 
 
