@@ -10,8 +10,10 @@ which swing ±10 points at these success rates. This evaluates every snapshot af
 distribution (its ``task.yaml``: hole error, tilt; seeds from ``--seed``, ≥ 2³¹ like every
 evaluation's, so never a training episode; the same episodes for every snapshot) and prints one
 markdown row per snapshot and the chosen one: the most successes, then the shortest mean execution
-time. Nothing is written; the chosen snapshot is a policy file to evaluate or sweep as it is.
-Exit 2 on a folder without snapshots.
+time. ``--tilt-deg A --tilt-deg B`` instead runs ``--episodes`` episodes at each listed initial
+tilt (the hole error still drawn from the task), so the choice sees both ends of the tilt range
+(the training distribution holds few episodes at its 2° end). Nothing is written; the chosen
+snapshot is a policy file to evaluate or sweep as it is. Exit 2 on a folder without snapshots.
 """
 
 from __future__ import annotations
@@ -48,6 +50,13 @@ def main() -> int:
     ap.add_argument("--seed", type=int, default=1000, help="seeds the held-out episodes")
     ap.add_argument("--from-episode", type=int, default=250, help="snapshots after this many episodes")
     ap.add_argument("--workers", type=int, default=2)
+    ap.add_argument(
+        "--tilt-deg",
+        type=float,
+        action="append",
+        default=None,
+        help="run --episodes episodes at this initial tilt (repeat for several); default: the task's draw",
+    )
     ap.add_argument("--json", action="store_true", help="also print one JSON object per run")
     args = ap.parse_args()
     if args.episodes < 1 or args.workers < 1:
@@ -70,22 +79,37 @@ def main() -> int:
         except TaskError as exc:
             print(f"{run}: {exc}", file=sys.stderr)
             return 2
-        jobs = rollout.make_jobs(args.seed, args.episodes)
+        tilts = args.tilt_deg or [None]
+        jobs = []
+        for tilt in tilts:  # indices run on across the tilts: a tilt added last leaves the others' episodes
+            opts = {} if tilt is None else {"tilt_deg": tilt}
+            jobs += rollout.make_jobs(args.seed, args.episodes, opts, start=len(jobs))
+        n = args.episodes
         rows = []
         for k, path, trained in snaps:
             source = rollout.PolicySource(str(path), path.read_bytes())
             recs = rollout.run_episodes(task, source, jobs, workers=args.workers)
+            per_tilt = [rollout.summarise(recs[j * n : (j + 1) * n])["successes"] for j in range(len(tilts))]
             summary = rollout.summarise(recs)
-            rows.append((k, path, trained, summary["successes"], summary["mean_time_s"]))
-        best = max(rows, key=lambda r: (r[3], -(r[4] if r[4] is not None else math.inf)))
-        print(f"\n**{run.name}** ({args.episodes} held-out episodes a snapshot, --seed {args.seed})\n")
-        print("| snapshot (after episode) | training evaluation | held-out success | mean execution time |")
-        print("|---|---|---|---|")
-        for k, _, tr, ok, t in rows:
+            rows.append((k, path, trained, per_tilt, summary["successes"], summary["mean_time_s"]))
+        # the weakest tilt first (one listed: the total), then the total, then the shorter mean time
+        best = max(rows, key=lambda r: (min(r[3]), r[4], -(r[5] if r[5] is not None else math.inf)))
+        where = (
+            "the training distribution"
+            if tilts == [None]
+            else "at " + " and ".join(f"{t:g}°" for t in tilts) + " each"
+        )
+        print(f"\n**{run.name}** ({n} held-out episodes a snapshot {where}, --seed {args.seed})\n")
+        heads = "".join(f" {t:g}° |" for t in tilts) if tilts != [None] else ""
+        print(f"| snapshot (after episode) | training evaluation |{heads} held-out success | mean time |")
+        print("|---|---|" + "---|" * (len(tilts) if tilts != [None] else 0) + "---|---|")
+        total = n * len(tilts)
+        for k, _, tr, per, ok, t in rows:
             mark = " ← chosen" if k == best[0] else ""
+            cols = "".join(f" {p}/{n} |" for p in per) if tilts != [None] else ""
             print(
-                f"| {k}{mark} | {tr:.0%} | {ok}/{args.episodes} = "
-                f"{ok / args.episodes:.1%} | {'—' if t is None else f'{t:.3f} s'} |"
+                f"| {k}{mark} | {tr:.0%} |{cols} {ok}/{total} = "
+                f"{ok / total:.1%} | {'—' if t is None else f'{t:.3f} s'} |"
             )
         print(f"\nchosen: {best[1]}")
         if args.json:
@@ -94,9 +118,16 @@ def main() -> int:
                     {
                         "run": str(run),
                         "chosen": str(best[1]),
+                        "tilts_deg": tilts,
                         "rows": [
-                            {"episode": k, "successes": ok, "episodes": args.episodes, "mean_time_s": t}
-                            for k, _, _, ok, t in rows
+                            {
+                                "episode": k,
+                                "successes": ok,
+                                "successes_per_tilt": per,
+                                "episodes": total,
+                                "mean_time_s": t,
+                            }
+                            for k, _, _, per, ok, t in rows
                         ],
                     }
                 )

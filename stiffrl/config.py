@@ -649,12 +649,16 @@ class InitialConfig(_Model):
     default None: the range alone): with this probability an episode's part is held upright (0°)
     instead, so a range that starts at 0° also trains the upright grasp as often as asked (a uniform
     range holds exactly 0° with probability zero). It needs a range containing 0°.
+    ``tilt_top_probability`` (not the paper's; default None) likewise holds the part at the range's
+    top angle with this probability (the paper's 2° experiment, where a uniform 0–2° range puts one
+    episode in eight within 0.25° of it); with both, the two sum to less than 1.
     """
 
     offset: OffsetDistribution = OffsetDistribution()
     hole_error: HoleErrorDistribution = HoleErrorDistribution(distribution="square", half_width_mm=0.5)
     tilt_deg: FiniteFloat | tuple[FiniteFloat, FiniteFloat] = 0.0
     tilt_upright_probability: FiniteFloat | None = Field(None, gt=0, lt=1)
+    tilt_top_probability: FiniteFloat | None = Field(None, gt=0, lt=1)
 
     @model_validator(mode="before")
     @classmethod
@@ -681,17 +685,35 @@ class InitialConfig(_Model):
                 raise ValueError(
                     f"tilt_upright_probability needs tilt_deg a range [lo, hi] containing 0°, not {given}"
                 )
+        if self.tilt_top_probability is not None:
+            t = self.tilt_deg
+            if not isinstance(t, tuple) or not t[0] < t[1]:
+                given = list(t) if isinstance(t, tuple) else t
+                raise ValueError(
+                    f"tilt_top_probability needs tilt_deg a range [lo, hi] with lo < hi, not {given}"
+                )
+            both = (self.tilt_upright_probability or 0.0) + self.tilt_top_probability
+            if both >= 1.0:
+                raise ValueError(
+                    f"tilt_upright_probability + tilt_top_probability = {both:g} leaves no episode to the "
+                    "range: the two must sum to less than 1"
+                )
         return self
 
     def draw_tilt(self, rng: np.random.Generator) -> float:
         """This episode's tilt (deg): the fixed angle (no draw) or uniform over the range; with
-        ``tilt_upright_probability`` p, first one uniform draw u: 0° if u < p, else the range's draw
-        (without p nothing more is drawn, so every earlier task's streams stay as they were)."""
+        ``tilt_upright_probability`` p and/or ``tilt_top_probability`` q, first one uniform draw u:
+        0° if u < p, the range's top if p ≤ u < p + q, else the range's draw (without p and q
+        nothing more is drawn, so every earlier task's streams stay as they were)."""
         if isinstance(self.tilt_deg, tuple):
             lo, hi = self.tilt_deg
-            p = self.tilt_upright_probability
-            if p is not None and rng.uniform() < p:
-                return 0.0
+            p, q = self.tilt_upright_probability, self.tilt_top_probability
+            if p is not None or q is not None:
+                u = rng.uniform()
+                if u < (p or 0.0):
+                    return 0.0
+                if u < (p or 0.0) + (q or 0.0):
+                    return float(hi)
             return float(rng.uniform(lo, hi))
         return float(self.tilt_deg)
 

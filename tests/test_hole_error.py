@@ -76,6 +76,10 @@ def test_a_disc_error_stays_in_its_disc_and_fills_it() -> None:
         ({"tilt_deg": [0.5, 2.0], "tilt_upright_probability": 0.3}, "containing 0°"),
         ({"tilt_upright_probability": 1.0}, "initial.tilt_upright_probability"),
         ({"tilt_upright_probability": 0.0}, "initial.tilt_upright_probability"),
+        ({"tilt_deg": 2.0, "tilt_upright_probability": None, "tilt_top_probability": 0.3}, "lo < hi"),
+        ({"tilt_deg": [1.0, 1.0], "tilt_upright_probability": None, "tilt_top_probability": 0.3}, "lo < hi"),
+        ({"tilt_upright_probability": 0.6, "tilt_top_probability": 0.4}, "sum to less than 1"),
+        ({"tilt_top_probability": 1.0}, "initial.tilt_top_probability"),
     ],
 )
 def test_bad_initial_sections_name_the_field(tmp_path: Path, initial: dict, needle: str) -> None:
@@ -126,6 +130,30 @@ def test_an_upright_share_holds_that_fraction_at_zero_and_draws_the_rest_from_th
     plain = InitialConfig.model_validate({"tilt_deg": [0.0, 2.0]})
     a, b = np.random.default_rng(9), np.random.default_rng(9)
     assert [plain.draw_tilt(a) for _ in range(20)] == [b.uniform(0.0, 2.0) for _ in range(20)]
+
+
+def test_a_top_share_holds_the_range_top_and_composes_with_the_upright_share() -> None:
+    both = {"tilt_deg": [0.0, 2.0], "tilt_upright_probability": 0.3, "tilt_top_probability": 0.2}
+    init = InitialConfig.model_validate(both)
+    rng = np.random.default_rng(4)
+    tilts = np.array([init.draw_tilt(rng) for _ in range(5000)])
+    assert abs(np.mean(tilts == 0.0) - 0.3) < 0.025
+    assert abs(np.mean(tilts == 2.0) - 0.2) < 0.025
+    rest = tilts[(tilts > 0.0) & (tilts < 2.0)]
+    assert abs(rest.size / tilts.size - 0.5) < 0.025
+    assert abs(np.mean(rest < 1.0) - 0.5) < 0.04  # the rest uniform over the range
+    # one u per draw: [0, p) upright, [p, p + q) the top, else the range's uniform; replayed by hand
+    a, b = np.random.default_rng(9), np.random.default_rng(9)
+    for _ in range(60):
+        u = b.uniform()
+        want = 0.0 if u < 0.3 else 2.0 if u < 0.5 else b.uniform(0.0, 2.0)
+        assert init.draw_tilt(a) == want
+    # the top share alone, on a range that does not start at 0°
+    top = InitialConfig.model_validate({"tilt_deg": [0.5, 1.5], "tilt_top_probability": 0.4})
+    a, b = np.random.default_rng(2), np.random.default_rng(2)
+    for _ in range(60):
+        u = b.uniform()
+        assert top.draw_tilt(a) == (1.5 if u < 0.4 else b.uniform(0.5, 1.5))
 
 
 # ---------------------------------------------------------------------------------------- env
