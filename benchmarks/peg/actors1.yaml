@@ -2,16 +2,10 @@
 # the default of session 9, on which docs/peg-evaluation.md's "actors: 1" seeds 1-3 (4 s episodes)
 # were trained (as peg-steps200, identical but for the name). Session 10 made pipelined rounds of 4
 # the default (docs/results.md, "Training on both cores").
-extends: ../../tasks/peg.yaml
+extends: _before-session20.yaml
 name: peg-actors1
 dqn:
-  bootstrap: null                   # one network, as where this file's results were measured (tasks/peg.yaml learns five bootstrapped heads since session 20)
-  temporal_exploration: null        # ε-greedy, as where this file's results were measured (tasks/peg.yaml holds its random actions since session 20)
   average_tau: null                 # the online network is the greedy policy, as where this file's results were measured (tasks/peg.yaml averages since session 15)
   actors: 1                         # assumption: the classic loop
   pipeline: false
   gamma: 0.99                       # assumption: the discount where this task's results were measured (tasks/peg.yaml uses 0.995 since session 10)
-initial:
-  tilt_upright_probability: null    # the tilt range alone, as where this file's results were measured (tasks/peg.yaml holds 30 % of its episodes upright since session 20)
-termination:
-  max_steps: 200                    # assumption: 4 s, where this file's results were measured (tasks/peg.yaml: 6 s since session 20)

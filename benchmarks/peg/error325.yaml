@@ -3,16 +3,11 @@
 # matrix slides toward −x or +y, so an error beyond −3 mm in x or +3 mm in y puts the hole behind the
 # start; ±3.5 mm makes 1 − (6.5/7)² ≈ 14 % of the training and held-out episodes such starts, which
 # the greedy evaluations choosing best.pt count as misses.
-extends: ../../tasks/peg.yaml
+extends: _before-session20.yaml
 name: peg-error325
 initial:
-  tilt_upright_probability: null    # the tilt range alone, as where this file's results were measured (tasks/peg.yaml holds 30 % of its episodes upright since session 20)
   hole_error:
     distribution: square
     half_width_mm: 3.25             # assumption: the variant's one change
 dqn:
-  bootstrap: null                   # one network, as where this file's results were measured (tasks/peg.yaml learns five bootstrapped heads since session 20)
-  temporal_exploration: null        # ε-greedy, as where this file's results were measured (tasks/peg.yaml holds its random actions since session 20)
   average_tau: null                 # the online network is the greedy policy, as where this file's results were measured (tasks/peg.yaml averages since session 15)
-termination:
-  max_steps: 200                    # assumption: 4 s, where this file's results were measured (tasks/peg.yaml: 6 s since session 20)

@@ -4,7 +4,7 @@
 # state at the paper's scales. Measured with seeds 1 and 2 (500 episodes each): no better on the grid
 # (seed 1 79.6 / 83.7 %, seed 2 36.7 / 85.7 % at 0° / 2°, against 81.6 / 85.7 % and 42.9 / 83.7 %), so
 # the default keeps the paper's scales.
-extends: ../../tasks/peg.yaml
+extends: _before-session20.yaml
 name: peg-state-scaled
 state:
   force_scale_N: [2.0, 2.0, 10.0]   # assumption: about the largest search-phase reading
@@ -14,11 +14,7 @@ state:
 termination:
   max_steps: 150                    # 3 s, tasks/peg.yaml's until session 9, where this study was measured
 dqn:
-  bootstrap: null                   # one network, as where this file's results were measured (tasks/peg.yaml learns five bootstrapped heads since session 20)
-  temporal_exploration: null        # ε-greedy, as where this file's results were measured (tasks/peg.yaml holds its random actions since session 20)
   average_tau: null                 # the online network is the greedy policy, as where this file's results were measured (tasks/peg.yaml averages since session 15)
   actors: 1                         # the classic loop, the default's learner until session 10, where this study was measured
   pipeline: false
   gamma: 0.99                       # assumption: the discount where this task's results were measured (tasks/peg.yaml uses 0.995 since session 10)
-initial:
-  tilt_upright_probability: null    # the tilt range alone, as where this file's results were measured (tasks/peg.yaml holds 30 % of its episodes upright since session 20)
