@@ -57,40 +57,39 @@ def rings(sweep: Sweep) -> dict[str, Any]:
     xs, ys = np.asarray(sweep.x_mm, float), np.asarray(sweep.y_mm, float)
     cx, cy = np.meshgrid(xs, ys)
     ring = np.maximum(np.abs(cx), np.abs(cy))
-    radii = sorted({round(float(r), 9) for r in ring[n > 0]})
+    on = n > 0
+    radii = sorted({round(float(r), 9) for r in ring[on]})
     if not radii:
         raise ResultsFileError("no episodes")
     outer = radii[-1]
-    on = n > 0
     inner = on & (ring < outer - 1e-9)
     border = on & ~inner
-    by_ring = {
-        f"{r:g}": [int(ok[on & np.isclose(ring, r)].sum()), int(n[on & np.isclose(ring, r)].sum())]
-        for r in radii
-    }
+    rate = g["success_rate"]  # NaN where a cell has no episodes
+
+    def count(mask: np.ndarray) -> list[int]:
+        return [int(ok[mask].sum()), int(n[mask].sum())]
+
+    def part(mask: np.ndarray) -> dict[str, int]:
+        s, e = count(mask)
+        return {
+            "successes": s,
+            "episodes": e,
+            "cells": int(mask.sum()),
+            "cells_ge_95": int((rate[mask] >= 0.95).sum()),
+        }
+
     sides = {
-        "-x": border & np.isclose(cx, -outer),
-        "+x": border & np.isclose(cx, outer),
-        "-y": border & np.isclose(cy, -outer),
-        "+y": border & np.isclose(cy, outer),
+        "-x": np.isclose(cx, -outer),
+        "+x": np.isclose(cx, outer),
+        "-y": np.isclose(cy, -outer),
+        "+y": np.isclose(cy, outer),
     }
-    rate = np.where(n > 0, ok / np.maximum(n, 1), np.nan)
     return {
         "outer_mm": outer,
-        "rings": by_ring,
-        "inner": {
-            "successes": int(ok[inner].sum()),
-            "episodes": int(n[inner].sum()),
-            "cells": int(inner.sum()),
-            "cells_ge_95": int((rate[inner] >= 0.95).sum()),
-        },
-        "border": {
-            "successes": int(ok[border].sum()),
-            "episodes": int(n[border].sum()),
-            "cells": int(border.sum()),
-            "cells_ge_95": int((rate[border] >= 0.95).sum()),
-        },
-        "sides": {k: [int(ok[m].sum()), int(n[m].sum())] for k, m in sides.items()},
+        "rings": {f"{r:g}": count(on & np.isclose(ring, r)) for r in radii},
+        "inner": part(inner),
+        "border": part(border),
+        "sides": {k: count(border & m) for k, m in sides.items()},
     }
 
 

@@ -79,7 +79,8 @@ def main() -> int:
         except TaskError as exc:
             print(f"{run}: {exc}", file=sys.stderr)
             return 2
-        tilts = args.tilt_deg or [None]
+        listed = args.tilt_deg is not None  # else one set drawn from the training distribution
+        tilts = args.tilt_deg if listed else [None]
         jobs = []
         for tilt in tilts:  # indices run on across the tilts: a tilt added last leaves the others' episodes
             opts = {} if tilt is None else {"tilt_deg": tilt}
@@ -96,17 +97,17 @@ def main() -> int:
         best = max(rows, key=lambda r: (min(r[3]), r[4], -(r[5] if r[5] is not None else math.inf)))
         where = (
             "the training distribution"
-            if tilts == [None]
+            if not listed
             else "at " + " and ".join(f"{t:g}°" for t in tilts) + " each"
         )
         print(f"\n**{run.name}** ({n} held-out episodes a snapshot {where}, --seed {args.seed})\n")
-        heads = "".join(f" {t:g}° |" for t in tilts) if tilts != [None] else ""
+        heads = "".join(f" {t:g}° |" for t in tilts) if listed else ""
         print(f"| snapshot (after episode) | training evaluation |{heads} held-out success | mean time |")
-        print("|---|---|" + "---|" * (len(tilts) if tilts != [None] else 0) + "---|---|")
+        print("|---|---|" + "---|" * (len(tilts) if listed else 0) + "---|---|")
         total = n * len(tilts)
         for k, _, tr, per, ok, t in rows:
             mark = " ← chosen" if k == best[0] else ""
-            cols = "".join(f" {p}/{n} |" for p in per) if tilts != [None] else ""
+            cols = "".join(f" {p}/{n} |" for p in per) if listed else ""
             print(
                 f"| {k}{mark} | {tr:.0%} |{cols} {ok}/{total} = "
                 f"{ok / total:.1%} | {'—' if t is None else f'{t:.3f} s'} |"

@@ -677,18 +677,16 @@ class InitialConfig(_Model):
         return v
 
     @model_validator(mode="after")
-    def _upright_needs_a_range(self) -> InitialConfig:
+    def _tilt_shares_need_a_range(self) -> InitialConfig:
+        t = self.tilt_deg
+        given = list(t) if isinstance(t, tuple) else t
         if self.tilt_upright_probability is not None:
-            t = self.tilt_deg
             if not isinstance(t, tuple) or not t[0] <= 0.0 <= t[1]:
-                given = list(t) if isinstance(t, tuple) else t
                 raise ValueError(
                     f"tilt_upright_probability needs tilt_deg a range [lo, hi] containing 0°, not {given}"
                 )
         if self.tilt_top_probability is not None:
-            t = self.tilt_deg
             if not isinstance(t, tuple) or not t[0] < t[1]:
-                given = list(t) if isinstance(t, tuple) else t
                 raise ValueError(
                     f"tilt_top_probability needs tilt_deg a range [lo, hi] with lo < hi, not {given}"
                 )
