@@ -606,12 +606,20 @@ class HoleErrorDistribution(_Model):
     relative to it; the error is never observed (the paper's x-y stage moves the hole unbeknownst to
     the robot). ``square``: ``center_mm`` + uniform ±``half_width_mm`` on each axis; ``disc``:
     ``center_mm`` + uniform over the disc of ``radius_mm`` (uniform in area).
+
+    ``edge_probability`` p with ``edge_band_mm`` w (square only, not the paper's; default None:
+    the uniform square alone, drawn exactly as before): each axis independently, with probability
+    p, draws its error uniformly from the square's outer band instead, |e − c| in [h − w, h] with
+    either sign, so the errors that put the hole farthest along an axis are trained more often
+    than a uniform square trains them.
     """
 
     distribution: Literal["square", "disc"] = "square"
     center_mm: Vec2 = (0.0, 0.0)
     half_width_mm: NonNegFloat | None = None
     radius_mm: NonNegFloat | None = None
+    edge_probability: FiniteFloat | None = Field(None, gt=0, lt=1)
+    edge_band_mm: PositiveFloat | None = None
 
     @model_validator(mode="after")
     def _one_size(self) -> HoleErrorDistribution:
@@ -619,6 +627,15 @@ class HoleErrorDistribution(_Model):
             raise ValueError("distribution square takes half_width_mm (and no radius_mm)")
         if self.distribution == "disc" and (self.radius_mm is None or self.half_width_mm is not None):
             raise ValueError("distribution disc takes radius_mm (and no half_width_mm)")
+        if (self.edge_probability is None) != (self.edge_band_mm is None):
+            raise ValueError("edge_probability and edge_band_mm come together")
+        if self.edge_band_mm is not None:
+            if self.distribution != "square":
+                raise ValueError("edge_probability and edge_band_mm are for distribution square")
+            if self.edge_band_mm > float(self.half_width_mm or 0.0):
+                raise ValueError(
+                    f"edge_band_mm {self.edge_band_mm:g} exceeds half_width_mm {self.half_width_mm:g}"
+                )
         return self
 
     @property
@@ -633,7 +650,14 @@ class HoleErrorDistribution(_Model):
         c = np.asarray(self.center_mm, dtype=float)
         if self.distribution == "square":
             h = float(self.half_width_mm or 0.0)
-            return rng.uniform(-h, h, 2) + c
+            e = rng.uniform(-h, h, 2)
+            if self.edge_probability is not None and self.edge_band_mm is not None:
+                # after the uniform draw, so p = None leaves the stream as it was
+                edge, u = rng.uniform(0.0, 1.0, (2, 2))
+                w = self.edge_band_mm
+                band = np.where(u < 0.5, -1.0, 1.0) * (h - w + w * (2.0 * u % 1.0))
+                e = np.where(edge < self.edge_probability, band, e)
+            return e + c
         u, v = rng.uniform(0.0, 1.0, 2)
         r = float(self.radius_mm or 0.0) * math.sqrt(u)
         return c + r * np.array([math.cos(2 * math.pi * v), math.sin(2 * math.pi * v)])

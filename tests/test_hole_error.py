@@ -64,6 +64,36 @@ def test_a_disc_error_stays_in_its_disc_and_fills_it() -> None:
     assert d.max_mm == 4.0
 
 
+def test_an_edge_share_trains_the_outer_band_that_often_and_leaves_the_square_alone() -> None:
+    sq = HoleErrorDistribution(distribution="square", half_width_mm=3.5, center_mm=(0.5, -1.0))
+    edge = sq.model_copy(update={"edge_probability": 0.4, "edge_band_mm": 1.0})
+    # the uniform draw comes first: without the share the stream is the square's alone
+    a, b = np.random.default_rng(9), np.random.default_rng(9)
+    np.testing.assert_array_equal(sq.draw(a), b.uniform(-3.5, 3.5, 2) + np.array([0.5, -1.0]))
+    # replayed by hand: per axis, below p the error is the band's, at either sign
+    a, b = np.random.default_rng(3), np.random.default_rng(3)
+    for _ in range(200):
+        got = edge.draw(a) - np.array([0.5, -1.0])
+        uni = b.uniform(-3.5, 3.5, 2)
+        pick, u = b.uniform(0.0, 1.0, (2, 2))
+        for k in range(2):
+            if pick[k] < 0.4:
+                sign, frac = (-1.0, 2 * u[k]) if u[k] < 0.5 else (1.0, 2 * u[k] - 1)
+                assert got[k] == pytest.approx(sign * (2.5 + frac))
+            else:
+                assert got[k] == pytest.approx(uni[k], abs=1e-12)
+    rng = np.random.default_rng(0)
+    e = np.abs(np.array([edge.draw(rng) for _ in range(8000)]) - np.array([0.5, -1.0]))
+    assert e.max() <= 3.5
+    # the band |e| >= 2.5 holds p + (1 - p) w / h of each axis' draws: 0.4 + 0.6 / 3.5 = 0.571
+    for k in range(2):
+        assert abs(np.mean(e[:, k] >= 2.5) - (0.4 + 0.6 / 3.5)) < 0.02
+    # and the two axes are drawn independently
+    both = np.mean((e[:, 0] >= 2.5) & (e[:, 1] >= 2.5))
+    assert abs(both - (0.4 + 0.6 / 3.5) ** 2) < 0.02
+    assert edge.max_mm == sq.max_mm
+
+
 @pytest.mark.parametrize(
     ("initial", "needle"),
     [
@@ -71,6 +101,22 @@ def test_a_disc_error_stays_in_its_disc_and_fills_it() -> None:
         ({"hole_error": {"distribution": "square", "radius_mm": 1.0}}, "square takes half_width_mm"),
         ({"hole_error": {"distribution": "ring", "radius_mm": 1.0}}, "initial.hole_error.distribution"),
         ({"hole_error": {"distribution": "square", "half_width_mm": -1.0}}, "half_width_mm"),
+        ({"hole_error": {"edge_probability": 0.4}}, "come together"),
+        ({"hole_error": {"edge_band_mm": 1.0}}, "come together"),
+        ({"hole_error": {"edge_probability": 1.0, "edge_band_mm": 1.0}}, "edge_probability"),
+        ({"hole_error": {"edge_probability": 0.4, "edge_band_mm": 4.0}}, "exceeds half_width_mm"),
+        ({"hole_error": {"edge_probability": 0.4, "edge_band_mm": 0.0}}, "edge_band_mm"),
+        (
+            {
+                "hole_error": {
+                    "distribution": "disc",
+                    "radius_mm": 3.0,
+                    "edge_probability": 0.4,
+                    "edge_band_mm": 1.0,
+                }
+            },
+            "for distribution square",
+        ),
         ({"tilt_deg": [2.0, 0.0]}, "must not exceed"),
         ({"tilt_deg": 2.0, "tilt_upright_probability": 0.3}, "containing 0°"),
         ({"tilt_deg": [0.5, 2.0], "tilt_upright_probability": 0.3}, "containing 0°"),
