@@ -4,7 +4,8 @@
 # (docs/peg-evaluation.md, "Session 22"); the nine-action set from the same start
 # (omni-paper-start.yaml) learnt more slowly in 500 episodes. Two reversing slides are the fewest
 # actions that undo an overshoot on either axis. Not the paper's action set. Measured in
-# docs/peg-evaluation.md ("Session 23").
+# docs/peg-evaluation.md ("Session 23"): 95.2 % on the quick grids over seeds 1-5 against the
+# default's 94.8 %, ahead on five grids of ten: within the seeds' spread, not the default.
 extends: ../../tasks/peg.yaml
 name: peg-reverse6-default
 stiffness:

@@ -5,7 +5,8 @@
 # scales against p_x, p_y of order 1 (docs/peg-evaluation.md, "What the contact tells on the top
 # face"). state-scaled.yaml (session 8's learner) and state-scaled-average.yaml (session 18's) were no
 # better; this file measures the scales with today's learner (session 23). The state is still the
-# paper's 8 numbers, only their units differ. Measured in docs/peg-evaluation.md ("Session 23").
+# paper's 8 numbers, only their units differ. Measured in docs/peg-evaluation.md ("Session 23"):
+# seed 1 94.6 % on the quick grids against the default's 98.6 %, behind on both tilts.
 extends: ../../tasks/peg.yaml
 name: peg-state-scaled-default
 state:
